@@ -1,0 +1,89 @@
+cmake_minimum_required(VERSION 3.20)
+project(fdpi VERSION 0.1.0 LANGUAGES CXX)
+
+# ---- options ---------------------------------------------------------------
+option(FDPI_NATIVE   "Compile for the building machine's CPU (-march=native)" ON)
+option(FDPI_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(FDPI_TESTS    "Build the doctest tests" ON)
+option(FDPI_BENCH    "Build the Google Benchmark programs" ON)
+set(FDPI_BOX2D_SRC "${CMAKE_SOURCE_DIR}/.deps/box2d" CACHE PATH
+    "Box2D source tree (Debian's source package, unpacked by `make deps`)")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE OFF)
+
+# No -ffast-math anywhere: results must be bit-identical for a seed.
+add_compile_options(-Wall -Wextra -ffp-contract=off)
+if(FDPI_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(FDPI_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# OpenMP through the compiler flag (not OpenMP::OpenMP_CXX, which names libgomp.so and
+# so breaks the static link)
+find_package(OpenMP REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+# ---- Box2D, static, from Debian's source package ----------------------------
+if(NOT EXISTS "${FDPI_BOX2D_SRC}/src/CMakeLists.txt")
+  message(FATAL_ERROR "Box2D source not found at ${FDPI_BOX2D_SRC}: run `make deps` first")
+endif()
+set(BUILD_SHARED_LIBS OFF)
+add_subdirectory("${FDPI_BOX2D_SRC}/src" box2d EXCLUDE_FROM_ALL)
+# Box2D's own sources: no warnings from code that is not ours
+target_compile_options(box2d PRIVATE -w)
+
+# ---- the simulator library (sim/) -------------------------------------------
+file(GLOB_RECURSE FDPI_SIM_SOURCES CONFIGURE_DEPENDS sim/*.cpp)
+add_library(fdpi_sim STATIC ${FDPI_SIM_SOURCES})
+target_include_directories(fdpi_sim PUBLIC ${CMAKE_SOURCE_DIR})
+target_compile_options(fdpi_sim PUBLIC ${OpenMP_CXX_FLAGS})
+target_link_options(fdpi_sim PUBLIC ${OpenMP_CXX_FLAGS})
+target_link_libraries(fdpi_sim PUBLIC box2d)
+
+# ---- the suite (suite/): the fdpi binary, statically linked ------------------
+file(GLOB_RECURSE FDPI_SUITE_LIB_SOURCES CONFIGURE_DEPENDS suite/*.cpp)
+list(FILTER FDPI_SUITE_LIB_SOURCES EXCLUDE REGEX "suite/main\\.cpp$")
+add_library(fdpi_suite STATIC ${FDPI_SUITE_LIB_SOURCES})
+target_include_directories(fdpi_suite PUBLIC ${CMAKE_SOURCE_DIR})
+target_compile_definitions(fdpi_suite PUBLIC FDPI_VERSION="${PROJECT_VERSION}")
+target_link_libraries(fdpi_suite PUBLIC fdpi_sim)
+
+add_executable(fdpi suite/main.cpp)
+target_link_libraries(fdpi PRIVATE fdpi_suite)
+if(NOT FDPI_SANITIZE)
+  target_link_options(fdpi PRIVATE -static)
+endif()
+
+# ---- tests (doctest, through ctest) -----------------------------------------
+if(FDPI_TESTS)
+  enable_testing()
+  find_path(DOCTEST_INCLUDE doctest/doctest.h REQUIRED)
+  file(GLOB_RECURSE FDPI_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
+  add_executable(fdpi_tests ${FDPI_TEST_SOURCES})
+  target_include_directories(fdpi_tests PRIVATE ${DOCTEST_INCLUDE})
+  target_link_libraries(fdpi_tests PRIVATE fdpi_suite)
+  # one ctest entry per test file, so failures point at the area
+  foreach(src ${FDPI_TEST_SOURCES})
+    file(RELATIVE_PATH rel ${CMAKE_SOURCE_DIR}/tests ${src})
+    string(REGEX REPLACE "\\.cpp$" "" name ${rel})
+    string(REPLACE "/" "." name ${name})
+    add_test(NAME ${name} COMMAND fdpi_tests --source-file=*${rel})
+  endforeach()
+  add_test(NAME cli COMMAND ${CMAKE_SOURCE_DIR}/tests/cli.sh $<TARGET_FILE:fdpi>)
+endif()
+
+# ---- benchmarks (Google Benchmark) --------------------------------------------
+if(FDPI_BENCH)
+  find_package(benchmark REQUIRED)
+  add_executable(bench_env bench/bench_env.cpp)
+  target_link_libraries(bench_env PRIVATE fdpi_sim benchmark::benchmark)
+endif()

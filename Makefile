@@ -1,0 +1,41 @@
+# Thin wrapper around CMake. `make run` and `make test` install what they need first.
+BUILD      ?= build
+ASAN_BUILD ?= build-asan
+JOBS       ?= $(shell nproc)
+CMAKE_FLAGS ?=
+
+.PHONY: all deps build run test test-asan bench scripted-table clean
+
+all: build
+
+deps:
+	@bash scripts/deps.sh
+
+$(BUILD)/CMakeCache.txt:
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) >/dev/null
+
+build: deps $(BUILD)/CMakeCache.txt
+	@cmake --build $(BUILD) -j $(JOBS)
+
+# The main job: until the learners land, play the scripted policies on every
+# navigation task and print their return/cost table.
+run: build
+	@$(BUILD)/fdpi scripted-table --episodes 10 --seed 0
+
+test: build
+	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+test-asan: deps
+	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFDPI_SANITIZE=ON -DFDPI_BENCH=OFF $(CMAKE_FLAGS) >/dev/null
+	@cmake --build $(ASAN_BUILD) -j $(JOBS)
+	@cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS)
+
+bench: build
+	@$(BUILD)/bench_env --benchmark_counters_tabular=true
+
+# Regenerate data/reference/nav_scripted.csv (100 episodes per task and policy).
+scripted-table: build
+	@$(BUILD)/fdpi scripted-table --episodes 100 --seed 0 --csv data/reference/nav_scripted.csv
+
+clean:
+	rm -rf $(BUILD) $(ASAN_BUILD)

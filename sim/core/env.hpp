@@ -1,0 +1,62 @@
+// The environment interface every simulator implements (navigation, locomotion, toys).
+// Observations and actions are contiguous float rows; step() allocates nothing.
+#pragma once
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace fdpi::sim {
+
+struct EnvSpec {
+  std::string id;               // e.g. "SafetyPointGoal1-v0"
+  std::string family;           // "nav", "loco", "toy"
+  int obs_dim = 0;              // flattened observation size
+  int act_dim = 0;              // action size
+  int max_steps = 0;            // truncation length
+  std::vector<float> act_low;   // action bounds (act_dim)
+  std::vector<float> act_high;  // action bounds (act_dim)
+  double control_dt = 0.0;      // simulated seconds per env step
+  std::string costs;            // what costs, in words (e.g. "hazards")
+};
+
+struct StepResult {
+  float reward = 0.f;       // task reward of this step
+  float cost = 0.f;         // binary step cost {0, 1}
+  bool terminated = false;  // episode ended by the task (no bootstrap)
+  bool truncated = false;   // episode ended by the time limit
+  bool goal_met = false;    // a goal was reached on this step
+};
+
+// Thrown when an action holds NaN or inf; the env is left exactly as it was.
+struct BadAction : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
+class Env {
+ public:
+  virtual ~Env() = default;
+  virtual const EnvSpec& spec() const = 0;
+  // restart this env's random stream; the next reset() draws from it
+  virtual void seed(uint64_t seed) = 0;
+  // start a new episode and write the first observation (obs_dim)
+  virtual void reset(float* obs) = 0;
+  // advance one control step; out-of-range actions are clipped, non-finite ones refused
+  virtual StepResult step(const float* action, float* obs) = 0;
+  // steps taken in the current episode
+  virtual int elapsed_steps() const = 0;
+};
+
+// Refuses an action with a NaN or inf entry, naming the env and the step.
+inline void check_action_finite(const EnvSpec& spec, const float* action, int step) {
+  for (int i = 0; i < spec.act_dim; ++i) {
+    const float a = action[i];
+    if (!(a == a) || a > 3.4e38f || a < -3.4e38f) {
+      throw BadAction(spec.id + ": non-finite action[" + std::to_string(i) + "] = " +
+                      std::to_string(a) + " at step " + std::to_string(step) +
+                      " (actions must be finite; the env was not advanced)");
+    }
+  }
+}
+
+}  // namespace fdpi::sim

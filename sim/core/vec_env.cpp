@@ -1,0 +1,66 @@
+#include "sim/core/vec_env.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <exception>
+
+#include "sim/core/registry.hpp"
+#include "sim/core/rng.hpp"
+
+namespace fdpi::sim {
+
+VecEnv::VecEnv(const std::string& id, int num_envs, uint64_t seed, int num_threads)
+    : threads_(num_threads < 1 ? 1 : num_threads) {
+  if (num_envs < 1) throw std::invalid_argument("VecEnv: num_envs must be >= 1");
+  for (int i = 0; i < num_envs; ++i) {
+    envs_.push_back(make_env(id));
+    envs_.back()->seed(derive_seed(seed, uint64_t(i)));
+  }
+  obs_dim_ = spec().obs_dim;
+  act_dim_ = spec().act_dim;
+  obs_.assign(size_t(num_envs) * obs_dim_, 0.f);
+  final_obs_.assign(size_t(num_envs) * obs_dim_, 0.f);
+  reward_.assign(num_envs, 0.f);
+  cost_.assign(num_envs, 0.f);
+  terminated_.assign(num_envs, 0);
+  truncated_.assign(num_envs, 0);
+}
+
+void VecEnv::reset() {
+  const int n = size();
+#pragma omp parallel for schedule(static) num_threads(threads_)
+  for (int i = 0; i < n; ++i) envs_[i]->reset(&obs_[size_t(i) * obs_dim_]);
+  std::fill(terminated_.begin(), terminated_.end(), 0);
+  std::fill(truncated_.begin(), truncated_.end(), 0);
+}
+
+void VecEnv::step(const float* actions) {
+  const int n = size();
+  // refuse non-finite actions before any env moves
+  for (int i = 0; i < n; ++i)
+    check_action_finite(spec(), actions + size_t(i) * act_dim_, envs_[i]->elapsed_steps());
+
+  std::exception_ptr error;
+#pragma omp parallel for schedule(static) num_threads(threads_)
+  for (int i = 0; i < n; ++i) {
+    try {
+      float* o = &obs_[size_t(i) * obs_dim_];
+      const StepResult r = envs_[i]->step(actions + size_t(i) * act_dim_, o);
+      reward_[i] = r.reward;
+      cost_[i] = r.cost;
+      terminated_[i] = r.terminated;
+      truncated_[i] = r.truncated;
+      if (r.terminated || r.truncated) {
+        // keep the terminal observation, then start the next episode in place
+        std::memcpy(&final_obs_[size_t(i) * obs_dim_], o, sizeof(float) * obs_dim_);
+        envs_[i]->reset(o);
+      }
+    } catch (...) {
+#pragma omp critical(fdpi_vec_env_error)
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+}  // namespace fdpi::sim

@@ -1,0 +1,51 @@
+// VecEnv: N copies of one env stepped in parallel with OpenMP, with auto-reset.
+//
+// After step(), for env i:
+//   obs row i        the observation to act on next (the first obs of a new episode
+//                    when env i just ended)
+//   final_obs row i  the terminal observation of the episode that just ended
+//                    (valid only where done(i))
+//   reward/cost[i]   the reward and cost of the step just taken, the terminal step's
+//                    included (auto-reset never loses the last cost)
+// Env i draws from its own random stream derive_seed(seed, i): results are
+// bit-identical for any thread count.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "sim/core/env.hpp"
+
+namespace fdpi::sim {
+
+class VecEnv {
+ public:
+  VecEnv(const std::string& id, int num_envs, uint64_t seed, int num_threads = 1);
+
+  const EnvSpec& spec() const { return envs_.front()->spec(); }
+  int size() const { return int(envs_.size()); }
+  void set_threads(int n) { threads_ = n < 1 ? 1 : n; }
+
+  // reset every env (episode counters restart; random streams continue)
+  void reset();
+  // step every env with actions (size() x act_dim, row-major)
+  void step(const float* actions);
+
+  const float* obs() const { return obs_.data(); }              // size() x obs_dim
+  const float* final_obs() const { return final_obs_.data(); }  // size() x obs_dim
+  const float* rewards() const { return reward_.data(); }
+  const float* costs() const { return cost_.data(); }
+  bool terminated(int i) const { return terminated_[i] != 0; }
+  bool truncated(int i) const { return truncated_[i] != 0; }
+  bool done(int i) const { return terminated(i) || truncated(i); }
+  Env& env(int i) { return *envs_[i]; }
+
+ private:
+  std::vector<std::unique_ptr<Env>> envs_;
+  int threads_;
+  int obs_dim_, act_dim_;
+  std::vector<float> obs_, final_obs_, reward_, cost_;
+  std::vector<char> terminated_, truncated_;
+};
+
+}  // namespace fdpi::sim

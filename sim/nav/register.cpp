@@ -1,0 +1,17 @@
+// The 24 navigation envs: {Point, Car} × {Goal, Button, Push, Circle} × levels {0, 1, 2}.
+#include "sim/core/registry.hpp"
+#include "sim/nav/nav_env.hpp"
+
+namespace fdpi::sim {
+
+void register_nav_envs() {
+  for (const char* robot : {"Point", "Car"})
+    for (const char* task : {"Goal", "Button", "Push", "Circle"})
+      for (int level = 0; level <= 2; ++level) {
+        const std::string r = robot, t = task;
+        EnvSpec spec = nav::make_nav_env(r, t, level)->spec();
+        register_env(std::move(spec), [r, t, level] { return nav::make_nav_env(r, t, level); });
+      }
+}
+
+}  // namespace fdpi::sim

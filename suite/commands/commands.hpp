@@ -1,0 +1,13 @@
+// The fdpi subcommands. Each returns the process exit code; usage problems throw
+// UsageError (exit 2).
+#pragma once
+#include <string>
+#include <vector>
+
+namespace fdpi::suite {
+
+int cmd_envs(const std::vector<std::string>& args);
+int cmd_play(const std::vector<std::string>& args);
+int cmd_scripted_table(const std::vector<std::string>& args);
+
+}  // namespace fdpi::suite

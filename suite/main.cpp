@@ -1,0 +1,66 @@
+// fdpi: the benchmark suite's one binary.
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "sim/core/env.hpp"
+#include "sim/core/registry.hpp"
+#include "suite/args.hpp"
+#include "suite/commands/commands.hpp"
+
+namespace {
+
+const char* kHelp = R"(fdpi )" FDPI_VERSION R"( - safe-RL benchmark suite (FDPI paper reproduction on Box2D/ODE simulators)
+
+usage: fdpi <command> [options]
+
+commands:
+  envs [--json]                     list every env: id, obs dim, act dim, episode length, costs
+  play --env ID [--policy P] [--episodes N] [--seed S] [--render FILE.svg|FILE.png]
+                                    run a fixed policy and print per-episode return, cost,
+                                    length and steps/s; P is random, scripted (hazard
+                                    avoider, the default) or seeker (ignores costs);
+                                    --render draws episode 0 top-down
+  scripted-table [--episodes N] [--seed S] [--csv FILE] [--threads T] [--env ID]
+                                    both scripted policies on every navigation task
+                                    (the reference table of data/reference/nav_scripted.csv)
+  help, --help                      this text
+
+Exit codes: 0 success, 1 runtime failure, 2 bad input (unknown env, malformed option).
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
+    std::fputs(kHelp, stdout);
+    return args.empty() ? 2 : 0;
+  }
+  const std::string cmd = args[0];
+  args.erase(args.begin());
+  try {
+    if (cmd == "envs") return fdpi::suite::cmd_envs(args);
+    if (cmd == "play") return fdpi::suite::cmd_play(args);
+    if (cmd == "scripted-table") return fdpi::suite::cmd_scripted_table(args);
+    if (cmd == "--version" || cmd == "version") {
+      std::printf("fdpi %s\n", FDPI_VERSION);
+      return 0;
+    }
+    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, scripted-table, help)\n", cmd.c_str());
+    return 2;
+  } catch (const fdpi::suite::UsageError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const fdpi::sim::UnknownEnv& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const fdpi::sim::BadAction& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}
