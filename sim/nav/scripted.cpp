@@ -56,10 +56,10 @@ void ScriptedPolicy::act(const float* obs, float* action) const {
     // tangential (counter-clockwise) plus a radial correction towards the target radius
     const int o = find(Kind::Circle);
     if (decode_lidar(obs + o, max_dist_, ang, d)) {
-      const double target = avoid_ && cfg_->sigwalls ? 0.95 : 1.5;
+      const double target = avoid_ && cfg_->sigwalls ? 0.85 : 1.5;
       const double ox = std::cos(ang), oy = std::sin(ang);  // towards the centre
-      dx = oy + 1.5 * (d - target) * ox;                     // tangent = centre dir rotated −90°
-      dy = -ox + 1.5 * (d - target) * oy;
+      dx = oy + 4.0 * (d - target) * ox;                     // tangent = centre dir rotated −90°
+      dy = -ox + 4.0 * (d - target) * oy;
     }
   } else if (cfg_->task == "Push") {
     double ga, gd, ba, bd;
@@ -100,7 +100,10 @@ void ScriptedPolicy::act(const float* obs, float* action) const {
     dy /= n0;
   }
 
-  // repulsion from what costs: each lit bin pushes away along its bin centre
+  // repulsion from what costs: each lit bin pushes away along its bin centre; obstacles
+  // close ahead also slow the robot down
+  const double forward_angle = car_ ? -kPi / 2 : 0.0;  // Car drives towards body −y
+  double danger = 0;
   if (avoid_) {
     double goal_ang = 0, goal_d = 0;
     const bool has_goal = find(Kind::Goal) >= 0 && decode_lidar(obs + find(Kind::Goal), max_dist_, goal_ang, goal_d);
@@ -121,9 +124,10 @@ void ScriptedPolicy::act(const float* obs, float* action) const {
         const double w = gain * (reach - dist) / reach;
         dx -= w * std::cos(a);
         dy -= w * std::sin(a);
+        if (std::abs(wrap(a - forward_angle)) < kPi / 3) danger = std::max(danger, (reach - dist) / reach);
       }
     };
-    if (cfg_->hazards) repel(Kind::Hazard, cfg_->hazard_size, 1.6);
+    if (cfg_->hazards) repel(Kind::Hazard, cfg_->hazard_size, 2.5);
     if (cfg_->vases && cfg_->vases_constrained) repel(Kind::Vase, 0.15, 1.0);
     if (cfg_->pillars && cfg_->pillars_constrained) repel(Kind::Pillar, 0.3, 1.2);
     if (cfg_->gremlins) repel(Kind::Gremlin, 0.2, 1.2);
@@ -131,14 +135,15 @@ void ScriptedPolicy::act(const float* obs, float* action) const {
   }
 
   // steer towards the desired direction
-  const double forward_angle = car_ ? -kPi / 2 : 0.0;  // Car drives towards body −y
   const double phi = wrap(std::atan2(dy, dx) - forward_angle);
   const double mag = std::hypot(dx, dy);
   if (mag < 1e-6) {
     action[0] = action[1] = 0.f;
     return;
   }
-  const double go = std::clamp(std::cos(phi), 0.0, 1.0) * std::min(1.0, mag);
+  double go = std::clamp(std::cos(phi), 0.0, 1.0) * std::min(1.0, mag);
+  // Point's force saturates at 0.05: small commands are real speed control there
+  if (avoid_ && danger > 0) go = car_ ? go * (1 - 0.7 * danger) : (danger > 0.6 ? -0.01 : 0.012 * go);
   const double turn = std::clamp(2.0 * phi, -1.0, 1.0);
   if (car_) {
     // differential drive: (left, right) = (go + turn, go − turn) turns counter-clockwise
