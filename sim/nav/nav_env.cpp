@@ -38,13 +38,9 @@ void Scene::others_for_goal(std::vector<Placed>& out) const {
 
 NavEnv::NavEnv(EnvSpec spec, std::unique_ptr<Robot> robot, std::unique_ptr<Task> task)
     : spec_(std::move(spec)), robot_(std::move(robot)), task_(std::move(task)) {
-  world_ = std::make_unique<b2World>(b2Vec2(0, 0));  // top-down: gravity acts through friction only
-  world_->SetAllowSleeping(true);
-  world_->SetContinuousPhysics(false);
   scene_.cfg = &task_->config();
   scene_.robot = robot_.get();
   scene_.rng = &rng_;
-  scene_.world = world_.get();
 
   // placement order: agent first, then the objects in insertion order (spec §1.3)
   const NavTaskConfig& c = task_->config();
@@ -77,11 +73,12 @@ NavEnv::NavEnv(EnvSpec spec, std::unique_ptr<Robot> robot, std::unique_ptr<Task>
 NavEnv::~NavEnv() = default;
 
 void NavEnv::clear_world() {
-  for (b2Body* b = world_->GetBodyList(); b;) {
-    b2Body* next = b->GetNext();
-    world_->DestroyBody(b);
-    b = next;
-  }
+  // a new world per episode, as Safety-Gymnasium rebuilds its model on every reset (and
+  // because Box2D 2.4.1's DestroyJoint reads a member after running its destructor)
+  world_ = std::make_unique<b2World>(b2Vec2(0, 0));  // top-down: gravity acts through friction only
+  world_->SetAllowSleeping(true);
+  world_->SetContinuousPhysics(false);
+  scene_.world = world_.get();
   scene_.hazards.clear();
   scene_.vases.clear();
   scene_.pillars.clear();
