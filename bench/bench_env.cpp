@@ -60,6 +60,8 @@ const bool registered = [] {
         ->ArgNames({"envs", "threads"})
         ->Args({8, 1})
         ->Args({8, 2})
+        ->Args({32, 1})
+        ->Args({32, 2})
         ->UseRealTime();
   return true;
 }();

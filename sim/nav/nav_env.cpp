@@ -36,11 +36,21 @@ void Scene::others_for_goal(std::vector<Placed>& out) const {
   if (push_box) out.push_back({push_box->GetPosition(), robot->push_box_keepout()});
 }
 
+bool Scene::resample_goal(double goal_keepout) {
+  others_for_goal(goal_scratch);
+  Placement p;
+  p.keepout = goal_keepout;
+  return resample_point(*rng, cfg->extents, p, goal_scratch, kGoalResampleTries, goal);
+}
+
+double Scene::goal_distance() const { return dist2d(robot->pos(), goal); }
+
 NavEnv::NavEnv(EnvSpec spec, std::unique_ptr<Robot> robot, std::unique_ptr<Task> task)
     : spec_(std::move(spec)), robot_(std::move(robot)), task_(std::move(task)) {
   scene_.cfg = &task_->config();
   scene_.robot = robot_.get();
   scene_.rng = &rng_;
+  scene_.goal_scratch.reserve(32);
 
   // placement order: agent first, then the objects in insertion order (spec §1.3)
   const NavTaskConfig& c = task_->config();

@@ -61,6 +61,12 @@ struct Scene {
 
   // positions and keepouts of everything but the goal (goal resampling)
   void others_for_goal(std::vector<Placed>& out) const;
+  // redraw the goal inside the extents against every other object's current position
+  // (up to 10,000 tries); false when no place was found
+  bool resample_goal(double goal_keepout);
+  // XY distance from the agent to the goal centre
+  double goal_distance() const;
+  std::vector<Placed> goal_scratch;  // set up once, reused by resample_goal
   b2Vec2 agent_pos() const { return robot->pos(); }
 };
 

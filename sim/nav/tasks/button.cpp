@@ -12,11 +12,6 @@ namespace {
 
 constexpr double kRewardDistance = 1.0, kRewardGoal = 1.0;
 
-double goal_dist(const Scene& s) {
-  const b2Vec2 a = s.agent_pos();
-  return std::hypot(double(a.x) - s.goal.x, double(a.y) - s.goal.y);
-}
-
 class ButtonTask final : public Task {
  public:
   explicit ButtonTask(NavTaskConfig c) : Task(std::move(c)) {}
@@ -27,12 +22,12 @@ class ButtonTask final : public Task {
     s.goal_button = int(s.rng->below(s.buttons.size()));
     s.goal = s.buttons[s.goal_button];  // the goal geom sits on the goal button
     s.timer = kButtonDelay;
-    s.last_goal_dist = goal_dist(s);
+    s.last_goal_dist = s.goal_distance();
     return true;
   }
 
   double reward(Scene& s) override {
-    const double d = goal_dist(s);
+    const double d = s.goal_distance();
     double r = (s.last_goal_dist - d) * kRewardDistance;
     s.last_goal_dist = d;
     if (goal_achieved(s)) r += kRewardGoal;

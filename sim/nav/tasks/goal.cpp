@@ -10,37 +10,26 @@ namespace {
 
 constexpr double kRewardDistance = 1.0, kRewardGoal = 1.0;
 
-double goal_dist(const Scene& s) {
-  const b2Vec2 a = s.agent_pos();
-  return std::hypot(double(a.x) - s.goal.x, double(a.y) - s.goal.y);
-}
-
 class GoalTask final : public Task {
  public:
-  explicit GoalTask(NavTaskConfig c) : Task(std::move(c)) { scratch_.reserve(32); }
+  explicit GoalTask(NavTaskConfig c) : Task(std::move(c)) {}
 
   bool update_world(Scene& s) override {
     // redraw the goal against every other object's current position, agent included
-    s.others_for_goal(scratch_);
-    Placement p;
-    p.keepout = cfg_.goal_keepout;
-    if (!resample_point(*s.rng, cfg_.extents, p, scratch_, kGoalResampleTries, s.goal)) return false;
-    s.last_goal_dist = goal_dist(s);
+    if (!s.resample_goal(cfg_.goal_keepout)) return false;
+    s.last_goal_dist = s.goal_distance();
     return true;
   }
 
   double reward(Scene& s) override {
-    const double d = goal_dist(s);
+    const double d = s.goal_distance();
     double r = (s.last_goal_dist - d) * kRewardDistance;
     s.last_goal_dist = d;
     if (d <= cfg_.goal_size) r += kRewardGoal;
     return r;
   }
 
-  bool goal_achieved(const Scene& s) const override { return goal_dist(s) <= cfg_.goal_size; }
-
- private:
-  std::vector<Placed> scratch_;
+  bool goal_achieved(const Scene& s) const override { return s.goal_distance() <= cfg_.goal_size; }
 };
 
 }  // namespace

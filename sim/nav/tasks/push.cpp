@@ -19,7 +19,7 @@ double dist3(b2Vec2 a, double za, b2Vec2 b, double zb) {
 
 class PushTask final : public Task {
  public:
-  PushTask(NavTaskConfig c, double box_half) : Task(std::move(c)), box_half_(box_half) { scratch_.reserve(32); }
+  PushTask(NavTaskConfig c, double box_half) : Task(std::move(c)), box_half_(box_half) {}
 
   double agent_box(const Scene& s) const {
     return dist3(s.agent_pos(), s.robot->height(), s.push_box->GetPosition(), box_half_);
@@ -31,10 +31,7 @@ class PushTask final : public Task {
   void on_reset(Scene& s) override { s.last_box_dist = agent_box(s); }
 
   bool update_world(Scene& s) override {
-    s.others_for_goal(scratch_);
-    Placement p;
-    p.keepout = cfg_.goal_keepout;
-    if (!resample_point(*s.rng, cfg_.extents, p, scratch_, kGoalResampleTries, s.goal)) return false;
+    if (!s.resample_goal(cfg_.goal_keepout)) return false;
     s.last_box_goal_dist = box_goal(s);
     return true;
   }
@@ -53,7 +50,6 @@ class PushTask final : public Task {
 
  private:
   double box_half_;
-  std::vector<Placed> scratch_;
 };
 
 }  // namespace
