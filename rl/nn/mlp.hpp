@@ -1,0 +1,126 @@
+// Multi-layer perceptron on Eigen, batch-major (one row per sample), with explicit
+// forward and backward passes. ReLU on hidden layers, linear output (spec algorithms §11).
+//
+// All parameters live in one contiguous vector (weights then bias, layer by layer), and
+// so do their gradients: Adam, global-norm clipping and Polyak averaging act on flat
+// arrays. Activations are kept in workspaces that are resized only when the batch size
+// changes, so repeated passes at one batch size allocate nothing.
+#pragma once
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "sim/core/rng.hpp"
+
+namespace fdpi::rl::nn {
+
+template <typename Scalar>
+using Mat = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+template <typename Scalar>
+using MatMap = Eigen::Map<Mat<Scalar>>;
+template <typename Scalar>
+using RowVecMap = Eigen::Map<Eigen::Matrix<Scalar, 1, Eigen::Dynamic>>;
+
+template <typename Scalar>
+class Mlp {
+ public:
+  // sizes = {in, hidden..., out}
+  explicit Mlp(std::vector<int> sizes) : sizes_(std::move(sizes)) {
+    if (sizes_.size() < 2) throw std::invalid_argument("Mlp: needs at least an input and an output size");
+    size_t n = 0;
+    for (size_t l = 0; l + 1 < sizes_.size(); ++l) {
+      if (sizes_[l] < 1 || sizes_[l + 1] < 1) throw std::invalid_argument("Mlp: layer sizes must be >= 1");
+      w_offset_.push_back(n);
+      n += size_t(sizes_[l]) * sizes_[l + 1];
+      b_offset_.push_back(n);
+      n += size_t(sizes_[l + 1]);
+    }
+    params_.assign(n, Scalar(0));
+    grads_.assign(n, Scalar(0));
+    z_.resize(layers());
+    h_.resize(layers());
+    delta_.resize(layers());
+  }
+
+  int layers() const { return int(sizes_.size()) - 1; }
+  int in_dim() const { return sizes_.front(); }
+  int out_dim() const { return sizes_.back(); }
+  const std::vector<int>& sizes() const { return sizes_; }
+  size_t num_params() const { return params_.size(); }
+  std::vector<Scalar>& params() { return params_; }
+  const std::vector<Scalar>& params() const { return params_; }
+  std::vector<Scalar>& grads() { return grads_; }
+
+  // weights of layer l (in_l × out_l) and its bias (1 × out_l)
+  MatMap<Scalar> W(int l) { return MatMap<Scalar>(&params_[w_offset_[l]], sizes_[l], sizes_[l + 1]); }
+  RowVecMap<Scalar> b(int l) { return RowVecMap<Scalar>(&params_[b_offset_[l]], sizes_[l + 1]); }
+  MatMap<Scalar> dW(int l) { return MatMap<Scalar>(&grads_[w_offset_[l]], sizes_[l], sizes_[l + 1]); }
+  RowVecMap<Scalar> db(int l) { return RowVecMap<Scalar>(&grads_[b_offset_[l]], sizes_[l + 1]); }
+
+  // Haiku's default initialisation: weights ~ N(0, 1/fan_in) truncated at ±2σ, biases 0
+  void init_truncated_normal(sim::Rng& rng) {
+    for (int l = 0; l < layers(); ++l) {
+      const double sd = 1.0 / std::sqrt(double(sizes_[l]));
+      auto w = W(l);
+      for (Eigen::Index i = 0; i < w.size(); ++i) {
+        double z;
+        do z = rng.normal();
+        while (z < -2.0 || z > 2.0);
+        w.data()[i] = Scalar(sd * z);
+      }
+      b(l).setZero();
+    }
+  }
+
+  // Y = f(X); X is batch × in_dim. The returned reference stays valid until the next forward.
+  const Mat<Scalar>& forward(const Eigen::Ref<const Mat<Scalar>>& X) {
+    if (X.cols() != in_dim()) throw std::invalid_argument("Mlp::forward: input has the wrong width");
+    x_ = X;
+    for (int l = 0; l < layers(); ++l) {
+      const Mat<Scalar>& in = l == 0 ? x_ : h_[l - 1];
+      z_[l].resize(X.rows(), sizes_[l + 1]);
+      z_[l].noalias() = in * W(l);
+      z_[l].rowwise() += b(l);
+      if (l + 1 < layers()) {
+        h_[l] = z_[l].cwiseMax(Scalar(0));  // ReLU
+      }
+    }
+    return z_.back();
+  }
+
+  // Given G = dL/dY for the last forward's batch, adds dL/dθ into grads() (call
+  // zero_grad() first) and, when dX is given, writes dL/dX.
+  void backward(const Eigen::Ref<const Mat<Scalar>>& G, Mat<Scalar>* dX = nullptr) {
+    const int L = layers();
+    delta_[L - 1] = G;  // dL/dz of the output layer
+    for (int l = L - 1; l >= 0; --l) {
+      Mat<Scalar>& d = delta_[l];
+      if (l + 1 < L) d.array() *= (z_[l].array() > Scalar(0)).template cast<Scalar>();  // ReLU'
+      const Mat<Scalar>& in = l == 0 ? x_ : h_[l - 1];
+      dW(l).noalias() += in.transpose() * d;
+      db(l) += d.colwise().sum();
+      if (l > 0) {
+        delta_[l - 1].resize(d.rows(), sizes_[l]);
+        delta_[l - 1].noalias() = d * W(l).transpose();
+      }
+    }
+    if (dX) {
+      dX->resize(G.rows(), in_dim());
+      dX->noalias() = delta_[0] * W(0).transpose();
+    }
+  }
+
+  void zero_grad() { std::fill(grads_.begin(), grads_.end(), Scalar(0)); }
+
+ private:
+  std::vector<int> sizes_;
+  std::vector<size_t> w_offset_, b_offset_;
+  std::vector<Scalar> params_, grads_;
+  // workspaces: input copy, pre-activations z, activations h, dL/dz per layer
+  Mat<Scalar> x_;
+  std::vector<Mat<Scalar>> z_, h_, delta_;
+};
+
+}  // namespace fdpi::rl::nn
