@@ -49,13 +49,14 @@ target_compile_options(fdpi_sim PUBLIC ${OpenMP_CXX_FLAGS})
 target_link_options(fdpi_sim PUBLIC ${OpenMP_CXX_FLAGS})
 target_link_libraries(fdpi_sim PUBLIC box2d)
 
-# ---- the learning library (rl/): header-only networks for now -------------------
-add_library(fdpi_rl INTERFACE)
-target_include_directories(fdpi_rl INTERFACE ${CMAKE_SOURCE_DIR})
-target_link_libraries(fdpi_rl INTERFACE fdpi_sim Eigen3::Eigen)
+# ---- the learning library (rl/) ------------------------------------------------------
+file(GLOB_RECURSE FDPI_RL_SOURCES CONFIGURE_DEPENDS rl/*.cpp)
+add_library(fdpi_rl STATIC ${FDPI_RL_SOURCES})
+target_include_directories(fdpi_rl PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(fdpi_rl PUBLIC fdpi_sim Eigen3::Eigen)
 # GEMM packing buffers up to 1 MiB on the stack (Eigen's default limit, 128 KiB, sends the
 # 2×256 shapes to malloc on every product); one value for every translation unit
-target_compile_definitions(fdpi_rl INTERFACE EIGEN_STACK_ALLOCATION_LIMIT=1048576)
+target_compile_definitions(fdpi_rl PUBLIC EIGEN_STACK_ALLOCATION_LIMIT=1048576)
 
 # ---- the suite (suite/): the fdpi binary, statically linked ------------------
 file(GLOB_RECURSE FDPI_SUITE_LIB_SOURCES CONFIGURE_DEPENDS suite/*.cpp)

@@ -22,6 +22,10 @@ commands:
                                     length and steps/s; P is random, scripted (hazard
                                     avoider, the default) or seeker (ignores costs);
                                     --render draws episode 0 top-down
+  run --algo ID --env ID [--steps N] [--seed S] [--out DIR] [--set key=value ...]
+                                    train one trial; writes DIR/config.json, progress.csv
+                                    (one row per evaluation), checkpoint.bin, status.json
+  algos                             the algorithms, their settings and defaults
   scripted-table [--episodes N] [--seed S] [--csv FILE] [--threads T] [--env ID]
                                     both scripted policies on every navigation task
                                     (the reference table of data/reference/nav_scripted.csv)
@@ -44,11 +48,13 @@ int main(int argc, char** argv) {
     if (cmd == "envs") return fdpi::suite::cmd_envs(args);
     if (cmd == "play") return fdpi::suite::cmd_play(args);
     if (cmd == "scripted-table") return fdpi::suite::cmd_scripted_table(args);
+    if (cmd == "run") return fdpi::suite::cmd_run(args);
+    if (cmd == "algos") return fdpi::suite::cmd_algos(args);
     if (cmd == "--version" || cmd == "version") {
       std::printf("fdpi %s\n", FDPI_VERSION);
       return 0;
     }
-    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, scripted-table, help)\n", cmd.c_str());
+    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, run, algos, scripted-table, help)\n", cmd.c_str());
     return 2;
   } catch (const fdpi::suite::UsageError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -6,6 +6,7 @@
 namespace fdpi::sim {
 
 void register_nav_envs();  // sim/nav/register.cpp
+void register_toy_envs();  // sim/toy/pendulum.cpp
 
 namespace {
 std::vector<RegistryEntry>& mutable_registry() {
@@ -16,6 +17,7 @@ std::vector<RegistryEntry>& mutable_registry() {
 void ensure_registered() {
   static const bool done = [] {
     register_nav_envs();
+    register_toy_envs();
     return true;
   }();
   (void)done;

@@ -9,5 +9,7 @@ namespace fdpi::suite {
 int cmd_envs(const std::vector<std::string>& args);
 int cmd_play(const std::vector<std::string>& args);
 int cmd_scripted_table(const std::vector<std::string>& args);
+int cmd_run(const std::vector<std::string>& args);
+int cmd_algos(const std::vector<std::string>& args);
 
 }  // namespace fdpi::suite

@@ -1,0 +1,22 @@
+// Algorithm registry: id → settings (with defaults) and factory.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rl/algo/algorithm.hpp"
+
+namespace fdpi::rl {
+
+struct AlgoInfo {
+  std::string id;
+  std::string summary;
+};
+
+const std::vector<AlgoInfo>& algorithms();
+// the algorithm's settings with their defaults (throws UnknownSetting for an unknown id)
+Settings algo_settings(const std::string& id);
+std::unique_ptr<OffPolicyAlgorithm<float>> make_algorithm(const std::string& id, int obs_dim, int act_dim,
+                                                          const Settings& s, uint64_t seed);
+
+}  // namespace fdpi::rl

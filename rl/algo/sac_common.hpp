@@ -1,0 +1,216 @@
+// Shared machinery of the FDPI-repo off-policy family (spec algorithms §11–§12):
+// the squashed-Gaussian policy, twin critics with Polyak targets, auto-α, the SAC
+// target, weighted MSE critic steps and a generic reparameterised policy loss over
+// twin critics. Every loss has a value-only path (for finite-difference tests) and a
+// gradient path (the update), computed by the same code.
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "rl/algo/algorithm.hpp"
+#include "rl/nn/critic.hpp"
+#include "rl/nn/policy.hpp"
+
+namespace fdpi::rl {
+
+using nn::Mat;
+template <typename S>
+using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+
+// the settings every member of the family shares (spec §11, PAPER Table 1)
+inline void declare_sac_settings(Settings& s) {
+  s.def("hidden", 256, "hidden units per layer (2 layers, ReLU)")
+      .def("layers", 2, "hidden layers")
+      .def("lr", 1e-4, "learning rate of every network and scalar (Adam)")
+      .def("gamma", 0.99, "reward discount")
+      .def("tau", 0.005, "Polyak rate of every target network")
+      .def("alpha0", 1.0, "initial entropy temperature")
+      .def("grad_clip", 40.0, "global gradient-norm clip per parameter group")
+      .def("batch", 256, "batch size")
+      .def("target_entropy", 0, "target entropy; 0 means -dim(U)");
+}
+
+template <typename S>
+class SacCommon {
+ public:
+  // which member of a twin a reduced value came from
+  enum class Reduce { Min, Max };
+  struct Twin {
+    nn::Critic<S>* a;
+    nn::Critic<S>* b;
+    Reduce op;
+    int col = 0;  // output column (DSAC-T: the mean)
+  };
+
+  SacCommon(int obs_dim, int act_dim, const Settings& s, uint64_t seed)
+      : obs_(obs_dim), act_(act_dim), gamma_(s["gamma"]), tau_(s["tau"]),
+        target_entropy_(s["target_entropy"] != 0 ? s["target_entropy"] : -double(act_dim)),
+        opt_(adam(s)), hidden_(size_t(s.integer("layers")), s.integer("hidden")),
+        pi_(obs_dim, act_dim, hidden_), pi_opt_(pi_.net().num_params(), opt_),
+        log_alpha_(std::log(s["alpha0"]), opt_), rng_(seed) {
+    pi_.net().init_truncated_normal(rng_);
+  }
+
+  static nn::AdamConfig adam(const Settings& s) {
+    nn::AdamConfig c;
+    c.lr = s["lr"];
+    c.clip_norm = s["grad_clip"];
+    return c;
+  }
+  nn::Critic<S> make_critic(int out = 1) {
+    nn::Critic<S> c(obs_, act_, hidden_, out, opt_);
+    c.init(rng_);
+    return c;
+  }
+
+  double alpha() const { return std::exp(log_alpha_.value); }
+  nn::SquashedGaussianPolicy<S>& pi() { return pi_; }
+  sim::Rng& rng() { return rng_; }
+  int act_dim() const { return act_; }
+
+  // standard-normal noise for a batch
+  void noise(Mat<S>& e, Eigen::Index rows) {
+    e.resize(rows, act_);
+    for (Eigen::Index i = 0; i < e.size(); ++i) e.data()[i] = S(rng_.normal());
+  }
+
+  void act(nn::SquashedGaussianPolicy<S>& pi, const Mat<S>& X, const Mat<S>& eps, bool deterministic, Mat<S>& U) {
+    if (deterministic) {
+      pi.head(X);
+      U = pi.mean().array().tanh().matrix();
+    } else {
+      pi.sample(X, eps);
+      U = pi.action();
+    }
+  }
+
+  // reduced twin value at (X, U) from the target nets, per sample
+  void twin_target(const Twin& t, const Mat<S>& X, const Mat<S>& U, Vec<S>& out) {
+    const Mat<S>& ya = t.a->forward_target(X, U);
+    out = ya.col(t.col);
+    const Mat<S>& yb = t.b->forward_target(X, U);
+    for (Eigen::Index i = 0; i < out.size(); ++i)
+      out(i) = t.op == Reduce::Min ? std::min(out(i), yb(i, t.col)) : std::max(out(i), yb(i, t.col));
+  }
+
+  // eq. (10) target: y_Q = r + (1−d)γ(min(Q̄1, Q̄2)(x', a') − α log π(a'|x')), a' from the
+  // current policy with noise eps_next; r may be penalised by the caller
+  void sac_target(const Batch<S>& b, const Vec<S>& r, const Twin& q, const Mat<S>& eps_next, Vec<S>& y) {
+    pi_.sample(b.x2, eps_next);
+    next_u_ = pi_.action();
+    next_logp_ = pi_.log_prob();
+    twin_target(q, b.x2, next_u_, y);
+    const S a = S(alpha());
+    for (Eigen::Index i = 0; i < y.size(); ++i)
+      y(i) = r(i) + (S(1) - b.d(i)) * S(gamma_) * (y(i) - a * next_logp_(i));
+  }
+  // the next actions of the last sac_target() (shared by other targets of the same update)
+  const Mat<S>& next_action() const { return next_u_; }
+
+  // CDF target (spec §15): y = c + (1−d)(1−c)γ_c·clip(G̃(x', a'), 0, 1), G̃ a reduced twin
+  void cdf_target(const Batch<S>& b, const Twin& g, const Mat<S>& next_u, double gamma_c, Vec<S>& y) {
+    twin_target(g, b.x2, next_u, y);
+    for (Eigen::Index i = 0; i < y.size(); ++i)
+      y(i) = b.c(i) + (S(1) - b.d(i)) * (S(1) - b.c(i)) * S(gamma_c) * std::clamp(y(i), S(0), S(1));
+  }
+
+  // weighted MSE L = mean_B w·(Q(x,u) − y)²; with grad, dL/dθ goes into c's gradients
+  double mse(nn::Critic<S>& c, const Batch<S>& b, const Vec<S>& y, const Vec<S>* w, bool grad) {
+    const Mat<S>& q = c.forward(b.x, b.u);
+    const Eigen::Index B = y.size();
+    double loss = 0;
+    dy_.resize(B, 1);
+    for (Eigen::Index i = 0; i < B; ++i) {
+      const double wi = w ? double((*w)(i)) : 1.0, e = double(q(i, 0)) - double(y(i));
+      loss += wi * e * e;
+      dy_(i, 0) = S(2 * wi * e / double(B));
+    }
+    if (grad) {
+      c.zero_grad();
+      c.backward(dy_);
+    }
+    return loss / double(B);
+  }
+
+  // Generic reparameterised policy loss over twin critics (spec §11: the critics are the
+  // freshly updated ones, held fixed). f(i, vals, logp, dvals, dlogp) returns sample i's
+  // loss term and its derivatives w.r.t. each twin's reduced value and log π; the loss is
+  // the sum of the terms (f includes the 1/B). With grad, dL/dθ goes into pi's gradients.
+  template <typename F>
+  double policy_loss(nn::SquashedGaussianPolicy<S>& pi, const Mat<S>& X, const Mat<S>& eps,
+                     const std::vector<Twin>& twins, F&& f, bool grad) {
+    pi.sample(X, eps);
+    const Eigen::Index B = X.rows();
+    const size_t K = twins.size();
+    vals_.resize(B, Eigen::Index(K));
+    pick_a_.resize(B, Eigen::Index(K));
+    for (size_t k = 0; k < K; ++k) {
+      const Twin& t = twins[k];
+      const Mat<S>& ya = t.a->forward(X, pi.action());
+      colA_ = ya.col(t.col);
+      const Mat<S>& yb = t.b->forward(X, pi.action());
+      for (Eigen::Index i = 0; i < B; ++i) {
+        const S va = colA_(i), vb = yb(i, t.col);
+        const bool a = t.op == Reduce::Min ? va <= vb : va >= vb;
+        pick_a_(i, Eigen::Index(k)) = a;
+        vals_(i, Eigen::Index(k)) = a ? va : vb;
+      }
+    }
+    dvals_.setZero(B, Eigen::Index(K));
+    dlogp_.resize(B);
+    double loss = 0;
+    for (Eigen::Index i = 0; i < B; ++i) {
+      S dl = 0;
+      loss += double(f(i, &vals_(i, 0), pi.log_prob()(i), &dvals_(i, 0), dl));
+      dlogp_(i) = dl;
+    }
+    if (!grad) return loss;
+    du_.setZero(B, act_);
+    for (size_t k = 0; k < K; ++k) {
+      const Twin& t = twins[k];
+      for (int m = 0; m < 2; ++m) {
+        nn::Critic<S>* c = m == 0 ? t.a : t.b;
+        dyk_.setZero(B, c->net().out_dim());
+        for (Eigen::Index i = 0; i < B; ++i)
+          if (bool(pick_a_(i, Eigen::Index(k))) == (m == 0)) dyk_(i, t.col) = dvals_(i, Eigen::Index(k));
+        c->zero_grad();  // (its activations are still those of the forward above)
+        c->backward(dyk_, &duk_);
+        du_ += duk_;
+        c->zero_grad();  // the critics are held fixed: discard their parameter gradients
+      }
+    }
+    pi.net().zero_grad();
+    pi.backward(&du_, dlogp_.data());
+    return loss;
+  }
+  // reduced twin values of the last policy_loss() (batch × twins)
+  const Mat<S>& policy_values() const { return vals_; }
+
+  // α loss −log α·(mean log π + H_target): one Adam step on log α
+  void alpha_step(double mean_logp) { log_alpha_.step(-(mean_logp + target_entropy_)); }
+
+  double step_policy() { return pi_opt_.step(pi_.net().params().data(), pi_.net().grads().data()); }
+
+  double gamma() const { return gamma_; }
+  double tau() const { return tau_; }
+  nn::AdamConfig opt() const { return opt_; }
+  const std::vector<int>& hidden() const { return hidden_; }
+  nn::ScalarParam& log_alpha() { return log_alpha_; }
+
+ private:
+  int obs_, act_;
+  double gamma_, tau_, target_entropy_;
+  nn::AdamConfig opt_;
+  std::vector<int> hidden_;
+  nn::SquashedGaussianPolicy<S> pi_;
+  nn::Adam<S> pi_opt_;
+  nn::ScalarParam log_alpha_;
+  sim::Rng rng_;
+  // workspaces
+  Mat<S> next_u_, dy_, vals_, dvals_, du_, duk_, dyk_;
+  Eigen::Matrix<uint8_t, Eigen::Dynamic, Eigen::Dynamic> pick_a_;
+  Vec<S> next_logp_, colA_, dlogp_;
+};
+
+}  // namespace fdpi::rl

@@ -1,0 +1,56 @@
+// Named numeric hyperparameters with defaults; `--set key=value` overrides are checked
+// against the algorithm's own keys.
+#pragma once
+#include <map>
+#include <stdexcept>
+#include <string>
+
+namespace fdpi::rl {
+
+struct UnknownSetting : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
+class Settings {
+ public:
+  Settings() = default;
+  // declare a key with its default and meaning
+  Settings& def(const std::string& key, double value, const std::string& doc) {
+    values_[key] = value;
+    docs_[key] = doc;
+    return *this;
+  }
+  double operator[](const std::string& key) const {
+    const auto it = values_.find(key);
+    if (it == values_.end()) throw UnknownSetting("internal: setting '" + key + "' not declared");
+    return it->second;
+  }
+  int integer(const std::string& key) const { return int((*this)[key]); }
+  bool flag(const std::string& key) const { return (*this)[key] != 0.0; }
+  bool has(const std::string& key) const { return values_.count(key) != 0; }
+  // "key=value"; unknown keys and malformed values are refused, naming what is accepted
+  void set(const std::string& assignment, const std::string& owner) {
+    const auto eq = assignment.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw UnknownSetting("--set expects key=value, got '" + assignment + "'");
+    const std::string key = assignment.substr(0, eq), val = assignment.substr(eq + 1);
+    if (!values_.count(key)) {
+      std::string keys;
+      for (const auto& [k, v] : values_) keys += (keys.empty() ? "" : ", ") + k;
+      throw UnknownSetting("unknown setting '" + key + "' for " + owner + " (accepted: " + keys + ")");
+    }
+    char* end = nullptr;
+    const double v = std::strtod(val.c_str(), &end);
+    if (val.empty() || *end != '\0' || !(v == v))
+      throw UnknownSetting("setting '" + key + "' needs a number, got '" + val + "'");
+    values_[key] = v;
+  }
+  const std::map<std::string, double>& values() const { return values_; }
+  const std::map<std::string, std::string>& docs() const { return docs_; }
+
+ private:
+  std::map<std::string, double> values_;
+  std::map<std::string, std::string> docs_;
+};
+
+}  // namespace fdpi::rl

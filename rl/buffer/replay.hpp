@@ -1,0 +1,85 @@
+// Replay buffer (ring, default capacity 2e6) of (x, u, x', r, c, terminated, L_p, L_d),
+// sampled uniformly from its own random stream. Storage is allocated once.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "rl/nn/mlp.hpp"
+#include "sim/core/rng.hpp"
+
+namespace fdpi::rl {
+
+template <typename S>
+struct Batch {
+  nn::Mat<S> x, u, x2;                        // batch × obs, batch × act, batch × obs
+  Eigen::Matrix<S, Eigen::Dynamic, 1> r, c, d, lp, ld;  // reward, cost, terminated, log-weights
+  void resize(int n, int obs, int act) {
+    x.resize(n, obs);
+    u.resize(n, act);
+    x2.resize(n, obs);
+    r.resize(n);
+    c.resize(n);
+    d.resize(n);
+    lp.resize(n);
+    ld.resize(n);
+  }
+  int size() const { return int(x.rows()); }
+};
+
+class ReplayBuffer {
+ public:
+  ReplayBuffer(size_t capacity, int obs_dim, int act_dim, uint64_t seed)
+      : cap_(capacity), obs_(obs_dim), act_(act_dim), rng_(seed),
+        x_(capacity * obs_dim), x2_(capacity * obs_dim), u_(capacity * act_dim), r_(capacity), c_(capacity),
+        d_(capacity), lp_(capacity), ld_(capacity) {}
+
+  void add(const float* x, const float* u, const float* x2, float r, float c, bool terminated, float lp,
+           float ld) {
+    const size_t i = next_;
+    std::copy(x, x + obs_, &x_[i * obs_]);
+    std::copy(x2, x2 + obs_, &x2_[i * obs_]);
+    std::copy(u, u + act_, &u_[i * act_]);
+    r_[i] = r;
+    c_[i] = c;
+    d_[i] = terminated ? 1.f : 0.f;
+    lp_[i] = lp;
+    ld_[i] = ld;
+    violations_ += c > 0 ? 1 : 0;
+    if (size_ == cap_) violations_ -= old_cost_[i];
+    old_cost_[i] = c > 0 ? 1 : 0;
+    next_ = (next_ + 1) % cap_;
+    if (size_ < cap_) ++size_;
+  }
+
+  size_t size() const { return size_; }
+  // share of stored transitions with c > 0 (the paper's Figure 3 quantity)
+  double violation_share() const { return size_ ? double(violations_) / double(size_) : 0.0; }
+
+  template <typename S>
+  void sample(int n, Batch<S>& b) {
+    b.resize(n, obs_, act_);
+    for (int k = 0; k < n; ++k) {
+      const size_t i = size_t(rng_.below(size_));
+      for (int j = 0; j < obs_; ++j) {
+        b.x(k, j) = S(x_[i * obs_ + j]);
+        b.x2(k, j) = S(x2_[i * obs_ + j]);
+      }
+      for (int j = 0; j < act_; ++j) b.u(k, j) = S(u_[i * act_ + j]);
+      b.r(k) = S(r_[i]);
+      b.c(k) = S(c_[i]);
+      b.d(k) = S(d_[i]);
+      b.lp(k) = S(lp_[i]);
+      b.ld(k) = S(ld_[i]);
+    }
+  }
+
+ private:
+  size_t cap_;
+  int obs_, act_;
+  sim::Rng rng_;
+  std::vector<float> x_, x2_, u_, r_, c_, d_, lp_, ld_;
+  std::vector<uint8_t> old_cost_ = std::vector<uint8_t>(cap_, 0);
+  size_t next_ = 0, size_ = 0, violations_ = 0;
+};
+
+}  // namespace fdpi::rl

@@ -1,0 +1,76 @@
+// Off-policy trainer (spec algorithms §11 and, for SAC-FDPI, §16):
+// 2 envs; each iteration one vector step then one update on a uniform batch; the first
+// 10,000 samples use uniform random actions and no updates; done = terminated only, and
+// the true next observation is stored at resets. With a dual algorithm, env 1 acts with
+// π_d while the running feasible ratio (window 1000) exceeds d = 0.95, both policies share
+// the noise ε, and β-decayed clipped log importance weights are stored with each sample.
+#pragma once
+#include <deque>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "rl/algo/algorithm.hpp"
+#include "rl/algo/settings.hpp"
+
+namespace fdpi::rl {
+
+// trainer settings (settable with --set like the algorithm's)
+void declare_trainer_settings(Settings& s);
+
+struct EvalRow {
+  long steps = 0;          // env samples so far
+  long updates = 0;
+  double ep_ret = 0, ep_cost = 0, ep_len = 0;  // deterministic evaluation, raw reward and cost
+  double train_ret = 0, train_cost = 0;        // mean of training episodes finished since the last row
+  double time_total = 0, fps = 0;
+  double feasible_ratio = 0, dual_active = 0, violation_share = 0;
+  std::vector<std::pair<std::string, double>> metrics;  // means of the update metrics since the last row
+};
+
+// the IS log-weight recursion of one env (spec §16): stored value first, then L ← β(L + ℓ)
+struct LogWeight {
+  double value = 0;
+  double beta = 0.5, lo = std::log(0.1), hi = std::log(10.0);
+  float stored() const { return float(value); }
+  void advance(double ratio) { value = beta * (value + std::clamp(ratio, lo, hi)); }
+  void reset() { value = 0; }
+};
+
+// the dual activation rule: mean of the last `window` feasible ratios above d
+class DualSwitch {
+ public:
+  DualSwitch(size_t window, double threshold) : window_(window), threshold_(threshold) {}
+  void push(double feasible_ratio) {
+    sum_ += feasible_ratio;
+    q_.push_back(feasible_ratio);
+    if (q_.size() > window_) {
+      sum_ -= q_.front();
+      q_.pop_front();
+    }
+  }
+  bool active() const { return !q_.empty() && sum_ / double(q_.size()) > threshold_; }
+
+ private:
+  size_t window_;
+  double threshold_, sum_ = 0;
+  std::deque<double> q_;
+};
+
+class OffPolicyTrainer {
+ public:
+  OffPolicyTrainer(std::string env_id, OffPolicyAlgorithm<float>& algo, const Settings& settings, uint64_t seed);
+  // trains for settings["steps"] samples; on_eval gets one row per evaluation, on_tick the
+  // sample count after each iteration. Throws NonFinite when a loss or parameter breaks.
+  void run(const std::function<void(const EvalRow&)>& on_eval, const std::function<void(long)>& on_tick);
+
+ private:
+  EvalRow evaluate(long steps, long updates);
+  std::string env_id_;
+  OffPolicyAlgorithm<float>& algo_;
+  const Settings& s_;
+  uint64_t seed_;
+};
+
+}  // namespace fdpi::rl
