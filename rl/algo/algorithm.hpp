@@ -45,6 +45,8 @@ class OffPolicyAlgorithm {
   virtual void act(const nn::Mat<S>& X, const nn::Mat<S>& eps, bool deterministic, nn::Mat<S>& U) = 0;
   // one gradient update on a batch
   virtual void update(const Batch<S>& b, Metrics& m) = 0;
+  // the names update() reports, in order (the progress.csv columns)
+  virtual std::vector<std::string> metric_names() const = 0;
 
   // FDPI dual sampling: actions of both policies under the same noise, and the
   // per-step clipped pre-tanh log-ratios ℓ_p = log π_d(z_p) − log π_p(z_p),

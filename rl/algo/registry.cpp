@@ -1,12 +1,21 @@
 #include "rl/algo/registry.hpp"
 
+#include "rl/algo/dsac_t_pen.hpp"
 #include "rl/algo/sac.hpp"
+#include "rl/algo/sac_fdpi.hpp"
+#include "rl/algo/sac_fpi.hpp"
+#include "rl/algo/sac_lag.hpp"
 
 namespace fdpi::rl {
 
 const std::vector<AlgoInfo>& algorithms() {
   static const std::vector<AlgoInfo> list = {
       {"sac", "SAC, unconstrained (spec §12)"},
+      {"sac-lag", "SAC-Lag with a twin cost-Q and a delayed multiplier (spec §13)"},
+      {"sac-fpi", "SAC-FPI: four-region feasible policy iteration (spec §15.1)"},
+      {"sac-fdpi", "SAC-FDPI: FPI plus the dual policy and importance weights (spec §16)"},
+      {"sac-fdpi-paper", "SAC-FDPI as the paper writes it: eqs. 8, 11, 13 (spec §16)"},
+      {"dsac-t-pen", "DSAC-T with the cost penalty r - c (spec §14)"},
   };
   return list;
 }
@@ -19,12 +28,22 @@ static std::string accepted() {
 
 Settings algo_settings(const std::string& id) {
   if (id == "sac") return sac_settings();
+  if (id == "sac-lag") return sac_lag_settings();
+  if (id == "sac-fpi") return sac_fpi_settings();
+  if (id == "sac-fdpi") return sac_fdpi_settings(false);
+  if (id == "sac-fdpi-paper") return sac_fdpi_settings(true);
+  if (id == "dsac-t-pen") return dsac_t_pen_settings();
   throw UnknownSetting("unknown algorithm '" + id + "' (accepted: " + accepted() + ")");
 }
 
 std::unique_ptr<OffPolicyAlgorithm<float>> make_algorithm(const std::string& id, int obs_dim, int act_dim,
                                                           const Settings& s, uint64_t seed) {
   if (id == "sac") return std::make_unique<Sac<float>>(obs_dim, act_dim, s, seed);
+  if (id == "sac-lag") return std::make_unique<SacLag<float>>(obs_dim, act_dim, s, seed);
+  if (id == "sac-fpi") return std::make_unique<SacFpi<float>>(obs_dim, act_dim, s, seed);
+  if (id == "sac-fdpi") return std::make_unique<SacFdpi<float>>(obs_dim, act_dim, s, seed, false);
+  if (id == "sac-fdpi-paper") return std::make_unique<SacFdpi<float>>(obs_dim, act_dim, s, seed, true);
+  if (id == "dsac-t-pen") return std::make_unique<DsacTPen<float>>(obs_dim, act_dim, s, seed);
   throw UnknownSetting("unknown algorithm '" + id + "' (accepted: " + accepted() + ")");
 }
 

@@ -64,6 +64,8 @@ class Sac : public OffPolicyAlgorithm<S> {
     m.put("Entropy", -mean_logp);
   }
 
+  std::vector<std::string> metric_names() const override { return {"Loss/Q", "Loss/pi", "Alpha", "Entropy"}; }
+
   std::vector<std::pair<std::string, std::vector<S>*>> parameters() override {
     return {{"pi", &k_.pi().net().params()}, {"q1", &q1_.net().params()}, {"q2", &q2_.net().params()},
             {"q1_target", &q1_.target().params()}, {"q2_target", &q2_.target().params()}};

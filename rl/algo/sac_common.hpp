@@ -140,6 +140,19 @@ class SacCommon {
   template <typename F>
   double policy_loss(nn::SquashedGaussianPolicy<S>& pi, const Mat<S>& X, const Mat<S>& eps,
                      const std::vector<Twin>& twins, F&& f, bool grad) {
+    const double loss = policy_eval(pi, X, eps, twins, f, grad);
+    if (grad) {
+      pi.net().zero_grad();
+      pi.backward(&du_, dlogp_.data());
+    }
+    return loss;
+  }
+
+  // The first half of policy_loss(): sample, evaluate the twins and f, and (with grad)
+  // leave dL/du and dL/dlog π in action_grad() and logp_grad() for the caller's backward.
+  template <typename F>
+  double policy_eval(nn::SquashedGaussianPolicy<S>& pi, const Mat<S>& X, const Mat<S>& eps,
+                     const std::vector<Twin>& twins, F&& f, bool grad) {
     pi.sample(X, eps);
     const Eigen::Index B = X.rows();
     const size_t K = twins.size();
@@ -180,10 +193,11 @@ class SacCommon {
         c->zero_grad();  // the critics are held fixed: discard their parameter gradients
       }
     }
-    pi.net().zero_grad();
-    pi.backward(&du_, dlogp_.data());
     return loss;
   }
+  const Mat<S>& action_grad() const { return du_; }
+  const Vec<S>& logp_grad() const { return dlogp_; }
+
   // reduced twin values of the last policy_loss() (batch × twins)
   const Mat<S>& policy_values() const { return vals_; }
 

@@ -13,6 +13,7 @@ template <typename S>
 struct Batch {
   nn::Mat<S> x, u, x2;                        // batch × obs, batch × act, batch × obs
   Eigen::Matrix<S, Eigen::Dynamic, 1> r, c, d, lp, ld;  // reward, cost, terminated, log-weights
+  Eigen::Matrix<S, Eigen::Dynamic, 1> dual;             // 1 where the dual policy acted
   void resize(int n, int obs, int act) {
     x.resize(n, obs);
     u.resize(n, act);
@@ -22,6 +23,7 @@ struct Batch {
     d.resize(n);
     lp.resize(n);
     ld.resize(n);
+    dual.resize(n);
   }
   int size() const { return int(x.rows()); }
 };
@@ -34,7 +36,7 @@ class ReplayBuffer {
         d_(capacity), lp_(capacity), ld_(capacity) {}
 
   void add(const float* x, const float* u, const float* x2, float r, float c, bool terminated, float lp,
-           float ld) {
+           float ld, bool from_dual = false) {
     const size_t i = next_;
     std::copy(x, x + obs_, &x_[i * obs_]);
     std::copy(x2, x2 + obs_, &x2_[i * obs_]);
@@ -44,6 +46,7 @@ class ReplayBuffer {
     d_[i] = terminated ? 1.f : 0.f;
     lp_[i] = lp;
     ld_[i] = ld;
+    dual_[i] = from_dual;
     violations_ += c > 0 ? 1 : 0;
     if (size_ == cap_) violations_ -= old_cost_[i];
     old_cost_[i] = c > 0 ? 1 : 0;
@@ -70,6 +73,7 @@ class ReplayBuffer {
       b.d(k) = S(d_[i]);
       b.lp(k) = S(lp_[i]);
       b.ld(k) = S(ld_[i]);
+      b.dual(k) = S(dual_[i]);
     }
   }
 
@@ -78,7 +82,7 @@ class ReplayBuffer {
   int obs_, act_;
   sim::Rng rng_;
   std::vector<float> x_, x2_, u_, r_, c_, d_, lp_, ld_;
-  std::vector<uint8_t> old_cost_ = std::vector<uint8_t>(cap_, 0);
+  std::vector<uint8_t> old_cost_ = std::vector<uint8_t>(cap_, 0), dual_ = std::vector<uint8_t>(cap_, 0);
   size_t next_ = 0, size_ = 0, violations_ = 0;
 };
 

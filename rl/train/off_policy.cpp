@@ -83,8 +83,8 @@ void OffPolicyTrainer::run(const std::function<void(const EvalRow&)>& on_eval,
   Batch<float> b;
   Metrics m;
   // running sums of the update metrics, aligned with the algorithm's metric order
-  std::vector<std::string> metric_names;
-  std::vector<double> metric_sum;
+  const std::vector<std::string> metric_names = algo_.metric_names();
+  std::vector<double> metric_sum(metric_names.size(), 0.0);
   long metric_n = 0;
   venv.reset();
   std::copy(venv.obs(), venv.obs() + size_t(n_envs) * od, X.data());
@@ -148,7 +148,8 @@ void OffPolicyTrainer::run(const std::function<void(const EvalRow&)>& on_eval,
       // stored weights: primal env carries L_p, the dual env L_d (spec §16)
       const bool is_dual_env = dual_algo && i == n_envs - 1;
       const float lp = is_dual_env ? 0.f : lw[i].stored(), ld = is_dual_env ? lw[i].stored() : 0.f;
-      buffer.add(&X(i, 0), &act[size_t(i) * ad], x2, venv.rewards()[i] * reward_scale, c, venv.terminated(i), lp, ld);
+      buffer.add(&X(i, 0), &act[size_t(i) * ad], x2, venv.rewards()[i] * reward_scale, c, venv.terminated(i), lp,
+                 ld, dual_on && is_dual_env);
       if (dual_on) lw[i].advance(is_dual_env ? ratio_d[i] : ratio_p[i]);
       ep_ret[i] += venv.rewards()[i];
       ep_cost[i] += venv.costs()[i];
@@ -169,15 +170,12 @@ void OffPolicyTrainer::run(const std::function<void(const EvalRow&)>& on_eval,
       m.clear();
       algo_.update(b, m);
       ++updates;
-      if (metric_names.empty()) {
-        for (int k = 0; k < m.n; ++k) metric_names.emplace_back(m.names[k]);
-        metric_sum.assign(metric_names.size(), 0.0);
-      }
       for (int k = 0; k < m.n; ++k) {
         if (!std::isfinite(m.values[k]))
           throw NonFinite(std::string("loss '") + m.names[k] + "' is not finite at update " + std::to_string(updates) +
                           " (env step " + std::to_string(steps) + ")");
-        if (size_t(k) < metric_sum.size()) metric_sum[k] += m.values[k];
+        for (size_t j = 0; j < metric_names.size(); ++j)
+          if (metric_names[j] == m.names[k]) metric_sum[j] += m.values[k];
       }
       ++metric_n;
       const double fr = algo_.feasible_ratio();

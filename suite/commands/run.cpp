@@ -40,6 +40,7 @@ void write_status(const std::filesystem::path& dir, const std::string& status, c
 Settings merged_settings(const std::string& algo) {
   Settings s = rl::algo_settings(algo);
   rl::declare_trainer_settings(s);
+  if (algo == "sac-fdpi-paper") s.set("is_beta=1", algo);  // eq. (8): an undecayed product
   return s;
 }
 
