@@ -59,22 +59,30 @@ class DsacTPen : public OffPolicyAlgorithm<S> {
     }
   }
 
-  // critic i's surrogate loss; with grad, fills its gradients. sbar is σ̄_i (already updated).
-  double critic_loss(nn::Critic<S>& c, const Batch<S>& b, double sbar, bool grad) {
+  // critic i's surrogate loss; with grad, fills its gradients. sbar is σ̄_i (already
+  // updated). The stop-gradient coefficients are computed from the current outputs unless
+  // `frozen`, which reuses those of the previous call (finite-difference tests).
+  double critic_loss(nn::Critic<S>& c, const Batch<S>& b, double sbar, bool grad, bool frozen = false) {
     const Eigen::Index B = b.size();
     const Mat<S>& out = c.forward(b.x, b.u);
     dy_.resize(B, 2);
     const double w = sbar * sbar + b_, bound = clip_ * sbar;
+    if (!frozen) {
+      cmu_.resize(B);
+      csig_.resize(B);
+    }
     double loss = 0;
     for (Eigen::Index i = 0; i < B; ++i) {
       const double mu = out(i, 0), raw = out(i, 1), sigma = double(nn::softplus(S(raw)));
-      const double s = std::max(sigma, 0.0);
-      const double yb = mu + std::clamp(double(yz_(i)) - mu, -bound, bound);
-      const double cmu = -(double(ymu_(i)) - mu) / (s * s + b_);        // sg coefficient of μ
-      const double csig = -((mu - yb) * (mu - yb) - s * s) / (s * s * s + b_);  // sg coefficient of σ
-      loss += w * (cmu * mu + csig * sigma) / double(B);
-      dy_(i, 0) = S(w * cmu / double(B));
-      dy_(i, 1) = S(w * csig * double(nn::sigmoid(S(raw))) / double(B));  // dσ/draw = sigmoid
+      if (!frozen) {
+        const double s = std::max(sigma, 0.0);
+        const double yb = mu + std::clamp(double(yz_(i)) - mu, -bound, bound);
+        cmu_(i) = -(double(ymu_(i)) - mu) / (s * s + b_);                 // sg coefficient of μ
+        csig_(i) = -((mu - yb) * (mu - yb) - s * s) / (s * s * s + b_);   // sg coefficient of σ
+      }
+      loss += w * (cmu_(i) * mu + csig_(i) * sigma) / double(B);
+      dy_(i, 0) = S(w * cmu_(i) / double(B));
+      dy_(i, 1) = S(w * csig_(i) * double(nn::sigmoid(S(raw))) / double(B));  // dσ/draw = sigmoid
     }
     if (grad) {
       c.zero_grad();
@@ -149,6 +157,7 @@ class DsacTPen : public OffPolicyAlgorithm<S> {
   double penalty_, clip_, b_, tau_b_;
   double sigma_bar_[2] = {1.0, 1.0};
   Vec<S> ymu_, yz_, next_logp_;
+  Eigen::VectorXd cmu_, csig_;
   Mat<S> t1_, next_u_, dy_, eps_, eps_next_, zeta_;
 };
 

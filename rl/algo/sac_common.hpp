@@ -6,6 +6,7 @@
 #pragma once
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <vector>
 
 #include "rl/algo/algorithm.hpp"
@@ -139,7 +140,7 @@ class SacCommon {
   // the sum of the terms (f includes the 1/B). With grad, dL/dθ goes into pi's gradients.
   template <typename F>
   double policy_loss(nn::SquashedGaussianPolicy<S>& pi, const Mat<S>& X, const Mat<S>& eps,
-                     const std::vector<Twin>& twins, F&& f, bool grad) {
+                     std::initializer_list<Twin> twins, F&& f, bool grad) {
     const double loss = policy_eval(pi, X, eps, twins, f, grad);
     if (grad) {
       pi.net().zero_grad();
@@ -152,14 +153,14 @@ class SacCommon {
   // leave dL/du and dL/dlog π in action_grad() and logp_grad() for the caller's backward.
   template <typename F>
   double policy_eval(nn::SquashedGaussianPolicy<S>& pi, const Mat<S>& X, const Mat<S>& eps,
-                     const std::vector<Twin>& twins, F&& f, bool grad) {
+                     std::initializer_list<Twin> twins, F&& f, bool grad) {
     pi.sample(X, eps);
     const Eigen::Index B = X.rows();
     const size_t K = twins.size();
     vals_.resize(B, Eigen::Index(K));
     pick_a_.resize(B, Eigen::Index(K));
     for (size_t k = 0; k < K; ++k) {
-      const Twin& t = twins[k];
+      const Twin& t = twins.begin()[k];
       const Mat<S>& ya = t.a->forward(X, pi.action());
       colA_ = ya.col(t.col);
       const Mat<S>& yb = t.b->forward(X, pi.action());
@@ -181,7 +182,7 @@ class SacCommon {
     if (!grad) return loss;
     du_.setZero(B, act_);
     for (size_t k = 0; k < K; ++k) {
-      const Twin& t = twins[k];
+      const Twin& t = twins.begin()[k];
       for (int m = 0; m < 2; ++m) {
         nn::Critic<S>* c = m == 0 ? t.a : t.b;
         dyk_.setZero(B, c->net().out_dim());
