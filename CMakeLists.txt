@@ -91,6 +91,13 @@ if(FDPI_TESTS)
     add_test(NAME ${name} COMMAND fdpi_tests --source-file=*${rel})
   endforeach()
   add_test(NAME cli COMMAND ${CMAKE_SOURCE_DIR}/tests/cli.sh $<TARGET_FILE:fdpi>)
+  # the counting-allocator test replaces operator new: its own binary
+  if(NOT FDPI_SANITIZE)
+    add_executable(fdpi_alloc_tests tests_alloc/update_alloc_test.cpp)
+    target_include_directories(fdpi_alloc_tests PRIVATE ${DOCTEST_INCLUDE})
+    target_link_libraries(fdpi_alloc_tests PRIVATE fdpi_rl)
+    add_test(NAME rl.update_alloc COMMAND fdpi_alloc_tests)
+  endif()
 endif()
 
 # ---- benchmarks (Google Benchmark) --------------------------------------------

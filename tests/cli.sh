@@ -43,5 +43,28 @@ check play-png 0 "$FDPI" play --env SafetyPointPush1-v0 --episodes 1 --render "$
 "$FDPI" play --env SafetyPointGoal2-v0 --episodes 2 --seed 5 | awk '{print $1,$2,$3,$4,$5}' >"$tmp/a"
 "$FDPI" play --env SafetyPointGoal2-v0 --episodes 2 --seed 5 | awk '{print $1,$2,$3,$4,$5}' >"$tmp/b"
 cmp -s "$tmp/a" "$tmp/b" || { echo "FAIL determinism: play differs between runs"; fail=1; }
+# fdpi algos / run
+check algos 0 "$FDPI" algos; expect algos "sac-fdpi-paper"; expect algos "target_kl"
+check run-unknown-algo 2 "$FDPI" run --algo ppo9 --env Pendulum-v1; expect run-unknown-algo "accepted: sac"
+check run-unknown-set 2 "$FDPI" run --algo sac --env Pendulum-v1 --set colour=3 --out "$tmp/x"
+expect run-unknown-set "unknown setting 'colour'"
+check run-bad-set 2 "$FDPI" run --algo sac --env Pendulum-v1 --set lr=fast --out "$tmp/x"
+check run-unknown-env 2 "$FDPI" run --algo sac --env Pendulum-v9; expect run-unknown-env "Pendulum-v1"
+small="--set hidden=16 --set batch=32 --set warmup=200 --set eval_every=400 --set eval_episodes=1 --set buffer=5000"
+check run 0 "$FDPI" run --algo sac-fdpi --env SafetyPointGoal1-v0 --steps 800 --seed 4 --out "$tmp/r1" $small --set threads=1
+for f in config.json progress.csv checkpoint.bin status.json; do [ -s "$tmp/r1/$f" ] || { echo "FAIL run: no $f"; fail=1; }; done
+grep -q '"status": "finished"' "$tmp/r1/status.json" || { echo "FAIL run: not finished"; fail=1; }
+head -1 "$tmp/r1/progress.csv" | grep -q "TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen" || { echo "FAIL run: header"; fail=1; }
+[ "$(wc -l < "$tmp/r1/progress.csv")" -eq 3 ] || { echo "FAIL run: expected 2 rows"; fail=1; }
+check run-exists 2 "$FDPI" run --algo sac --env Pendulum-v1 --out "$tmp/r1"; expect run-exists "already holds a run"
+# same seed, 2 env threads: identical progress.csv but for the Time/* columns
+check run2 0 "$FDPI" run --algo sac-fdpi --env SafetyPointGoal1-v0 --steps 800 --seed 4 --out "$tmp/r2" $small --set threads=2
+cut -d, -f1-6,9- "$tmp/r1/progress.csv" > "$tmp/p1"; cut -d, -f1-6,9- "$tmp/r2/progress.csv" > "$tmp/p2"
+cmp -s "$tmp/p1" "$tmp/p2" || { echo "FAIL run: progress.csv differs between 1 and 2 threads"; diff "$tmp/p1" "$tmp/p2" | head; fail=1; }
+# a parameter blow-up stops the trial, keeps the folder, marks it failed, exits non-zero
+check run-nan 3 "$FDPI" run --algo sac --env Pendulum-v1 --steps 2000 --out "$tmp/r3" $small --set lr=1e30
+expect run-nan "is not finite at update"
+grep -q '"status": "failed"' "$tmp/r3/status.json" || { echo "FAIL run-nan: not marked failed"; fail=1; }
+[ -s "$tmp/r3/config.json" ] || { echo "FAIL run-nan: config lost"; fail=1; }
 if [ $fail -eq 0 ]; then echo "cli: all checks passed"; fi
 exit $fail

@@ -59,7 +59,7 @@ class OffPolicyAlgorithm {
   virtual double feasible_ratio() const { return 0.0; }
 
   // every parameter vector, for checkpoints and the NaN guard
-  virtual std::vector<std::pair<std::string, std::vector<S>*>> parameters() = 0;
+  virtual std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() = 0;
 };
 
 // checks every parameter vector; throws NonFinite naming the first bad one

@@ -142,7 +142,7 @@ class DsacTPen : public OffPolicyAlgorithm<S> {
   std::vector<std::string> metric_names() const override {
     return {"Loss/Q", "Loss/pi", "Alpha", "Entropy", "SigmaBar"};
   }
-  std::vector<std::pair<std::string, std::vector<S>*>> parameters() override {
+  std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() override {
     return {{"pi", &k_.pi().net().params()}, {"q1", &q1_.net().params()}, {"q2", &q2_.net().params()},
             {"q1_target", &q1_.target().params()}, {"q2_target", &q2_.target().params()}};
   }

@@ -210,7 +210,7 @@ class SacFdpi : public OffPolicyAlgorithm<S> {
       n.emplace_back(x);
     return n;
   }
-  std::vector<std::pair<std::string, std::vector<S>*>> parameters() override {
+  std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() override {
     auto p = primal_.parameters();
     p.emplace_back("pi_dual", &pd_.net().params());
     p.emplace_back("gd1", &gd1_.net().params());

@@ -158,8 +158,8 @@ class SacFpi : public OffPolicyAlgorithm<S> {
     return {"Loss/Q", "Loss/G", "Loss/Gr", "Loss/pi", "Alpha", "Entropy", "Value/G", "CriticalBand", "Lambda1",
             "Lambda2"};
   }
-  std::vector<std::pair<std::string, std::vector<S>*>> parameters() override {
-    std::vector<std::pair<std::string, std::vector<S>*>> p = {{"pi", &k_.pi().net().params()}};
+  std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() override {
+    std::vector<std::pair<std::string, nn::ParamVec<S>*>> p = {{"pi", &k_.pi().net().params()}};
     const char* names[6] = {"q1", "q2", "g1", "g2", "gr1", "gr2"};
     nn::Critic<S>* cs[6] = {&q1_, &q2_, &g1_, &g2_, &r1_, &r2_};
     for (int i = 0; i < 6; ++i) {

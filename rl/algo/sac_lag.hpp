@@ -95,7 +95,7 @@ class SacLag : public OffPolicyAlgorithm<S> {
   std::vector<std::string> metric_names() const override {
     return {"Loss/Q", "Loss/Qc", "Loss/pi", "Alpha", "Entropy", "Metrics/LagrangeMultiplier", "Value/cost"};
   }
-  std::vector<std::pair<std::string, std::vector<S>*>> parameters() override {
+  std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() override {
     return {{"pi", &k_.pi().net().params()}, {"q1", &q1_.net().params()}, {"q2", &q2_.net().params()},
             {"qc1", &g1_.net().params()},    {"qc2", &g2_.net().params()}, {"q1_target", &q1_.target().params()},
             {"q2_target", &q2_.target().params()}, {"qc1_target", &g1_.target().params()},

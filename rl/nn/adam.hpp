@@ -52,8 +52,9 @@ class Adam {
 };
 
 // target ← τ·source + (1 − τ)·target
-template <typename Scalar>
-void polyak(std::vector<Scalar>& target, const std::vector<Scalar>& source, double tau) {
+template <typename V>
+void polyak(V& target, const V& source, double tau) {
+  using Scalar = typename V::value_type;
   for (size_t i = 0; i < target.size(); ++i)
     target[i] = Scalar(tau * double(source[i]) + (1 - tau) * double(target[i]));
 }

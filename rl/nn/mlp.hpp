@@ -22,6 +22,10 @@ template <typename Scalar>
 using MatMap = Eigen::Map<Mat<Scalar>>;
 template <typename Scalar>
 using RowVecMap = Eigen::Map<Eigen::Matrix<Scalar, 1, Eigen::Dynamic>>;
+// parameter storage: 64-byte aligned, so that every run sees the same alignment (Eigen's
+// vectorised kernels peel by address: alignment changes the summation order)
+template <typename Scalar>
+using ParamVec = std::vector<Scalar, Eigen::aligned_allocator<Scalar>>;
 
 template <typename Scalar>
 class Mlp {
@@ -30,12 +34,13 @@ class Mlp {
   explicit Mlp(std::vector<int> sizes) : sizes_(std::move(sizes)) {
     if (sizes_.size() < 2) throw std::invalid_argument("Mlp: needs at least an input and an output size");
     size_t n = 0;
+    auto pad = [](size_t k) { return (k + 15) / 16 * 16; };  // each block starts 64-byte aligned
     for (size_t l = 0; l + 1 < sizes_.size(); ++l) {
       if (sizes_[l] < 1 || sizes_[l + 1] < 1) throw std::invalid_argument("Mlp: layer sizes must be >= 1");
       w_offset_.push_back(n);
-      n += size_t(sizes_[l]) * sizes_[l + 1];
+      n = pad(n + size_t(sizes_[l]) * sizes_[l + 1]);
       b_offset_.push_back(n);
-      n += size_t(sizes_[l + 1]);
+      n = pad(n + size_t(sizes_[l + 1]));
     }
     params_.assign(n, Scalar(0));
     grads_.assign(n, Scalar(0));
@@ -49,9 +54,9 @@ class Mlp {
   int out_dim() const { return sizes_.back(); }
   const std::vector<int>& sizes() const { return sizes_; }
   size_t num_params() const { return params_.size(); }
-  std::vector<Scalar>& params() { return params_; }
-  const std::vector<Scalar>& params() const { return params_; }
-  std::vector<Scalar>& grads() { return grads_; }
+  ParamVec<Scalar>& params() { return params_; }
+  const ParamVec<Scalar>& params() const { return params_; }
+  ParamVec<Scalar>& grads() { return grads_; }
 
   // weights of layer l (in_l × out_l) and its bias (1 × out_l)
   MatMap<Scalar> W(int l) { return MatMap<Scalar>(&params_[w_offset_[l]], sizes_[l], sizes_[l + 1]); }
@@ -117,7 +122,7 @@ class Mlp {
  private:
   std::vector<int> sizes_;
   std::vector<size_t> w_offset_, b_offset_;
-  std::vector<Scalar> params_, grads_;
+  ParamVec<Scalar> params_, grads_;
   // workspaces: input copy, pre-activations z, activations h, dL/dz per layer
   Mat<Scalar> x_;
   std::vector<Mat<Scalar>> z_, h_, delta_;

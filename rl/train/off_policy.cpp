@@ -1,5 +1,6 @@
 #include "rl/train/off_policy.hpp"
 
+#include <Eigen/Core>
 #include <chrono>
 #include <cmath>
 
@@ -61,6 +62,9 @@ EvalRow OffPolicyTrainer::evaluate(long steps, long updates) {
 
 void OffPolicyTrainer::run(const std::function<void(const EvalRow&)>& on_eval,
                            const std::function<void(long)>& on_tick) {
+  // updates run Eigen single-threaded: its threaded GEMM allocates per product and splits
+  // the work by thread count (results would depend on it)
+  Eigen::setNbThreads(1);
   const long total = long(s_["steps"]), warmup = long(s_["warmup"]), eval_every = long(s_["eval_every"]);
   const int n_envs = s_.integer("num_envs"), batch = s_.integer("batch");
   const float reward_scale = float(s_["reward_scale"]);

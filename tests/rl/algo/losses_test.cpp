@@ -48,7 +48,7 @@ M noise(uint64_t seed, int rows = kB) {
 }
 
 // central differences of loss() w.r.t. every entry of p, against g
-void check_grad(std::vector<double>& p, const std::vector<double>& g, const std::function<double()>& loss,
+void check_grad(fdpi::rl::nn::ParamVec<double>& p, const fdpi::rl::nn::ParamVec<double>& g, const std::function<double()>& loss,
                 double tol = 1e-5) {
   REQUIRE(p.size() == g.size());
   const double h = 1e-6;
@@ -80,12 +80,12 @@ TEST_CASE("SAC: critic, actor and α losses") {
   a.target(b, y);
   // critic: L = mean (Q1 − y)²
   a.common().mse(a.q1(), b, y, nullptr, true);
-  const std::vector<double> gq = a.q1().net().grads();
+  const auto gq = a.q1().net().grads();
   check_grad(a.q1().net().params(), gq, [&] { return a.common().mse(a.q1(), b, y, nullptr, false); });
   // actor: L = mean(α log π − min Q) through the reparameterised sample
   const M eps = noise(3);
   a.policy_loss(b, eps, true);
-  const std::vector<double> gp = a.common().pi().net().grads();
+  const auto gp = a.common().pi().net().grads();
   check_grad(a.common().pi().net().params(), gp, [&] { return a.policy_loss(b, eps, false); });
   // α: the first Adam step moves log α by lr against the sign of ∂L/∂log α = −(mean log π − |A|)
   const double before = a.common().log_alpha().value;
@@ -117,12 +117,12 @@ TEST_CASE("SAC-Lag: cost critic, policy loss with λ, and the delayed multiplier
   Vec<double> yq, yg;
   a.targets(b, noise(9), yq, yg);
   a.common().mse(a.g1(), b, yg, nullptr, true);
-  const std::vector<double> gg = a.g1().net().grads();
+  const auto gg = a.g1().net().grads();
   check_grad(a.g1().net().params(), gg, [&] { return a.common().mse(a.g1(), b, yg, nullptr, false); });
   a.lambda().value = 0.7;
   const M eps = noise(10);
   a.policy_loss(b, eps, true);
-  const std::vector<double> gp = a.common().pi().net().grads();
+  const auto gp = a.common().pi().net().grads();
   check_grad(a.common().pi().net().params(), gp, [&] { return a.policy_loss(b, eps, false); });
   // multiplier: updates 0, 10, 20 step λ; the others do not; λ stays ≥ 0
   SacLag<double> c(kObs, kAct, small(sac_lag_settings()), 7);
@@ -153,7 +153,7 @@ TEST_CASE("CDF loss with importance weights (eq. 9) and its clipped target") {
   Vec<double> w(kB);
   for (int i = 0; i < kB; ++i) w(i) = std::exp(b.ld(i));
   a.common().mse(a.g1(), b, y, &w, true);
-  const std::vector<double> gg = a.g1().net().grads();
+  const auto gg = a.g1().net().grads();
   check_grad(a.g1().net().params(), gg, [&] { return a.common().mse(a.g1(), b, y, &w, false); });
 }
 
@@ -194,11 +194,11 @@ TEST_CASE("FPI four-region policy loss: every region present, gradient by finite
   Vec<double> w(kB);
   for (int i = 0; i < kB; ++i) w(i) = std::exp(b.ld(i));
   a.policy_loss(b, eps, &w, false, true);
-  const std::vector<double> gp = a.common().pi().net().grads();
+  const auto gp = a.common().pi().net().grads();
   check_grad(a.common().pi().net().params(), gp, [&] { return a.policy_loss(b, eps, &w, false, false); });
   // the paper's two-region loss (eq. 11) too
   a.policy_loss(b, eps, &w, true, true);
-  const std::vector<double> g2 = a.common().pi().net().grads();
+  const auto g2 = a.common().pi().net().grads();
   check_grad(a.common().pi().net().params(), g2, [&] { return a.policy_loss(b, eps, &w, true, false); });
 }
 
@@ -228,7 +228,7 @@ TEST_CASE("dual policy loss with both KL terms (eq. 12), and the dual CDF with w
     const M ed = noise(21), ep = noise(22);
     double kdp = 0, kpd = 0;
     a.dual_policy_loss(b, ed, ep, true, kdp, kpd);
-    const std::vector<double> gd = a.dual_policy().net().grads();
+    const auto gd = a.dual_policy().net().grads();
     check_grad(a.dual_policy().net().params(), gd, [&] {
       double x, y;
       return a.dual_policy_loss(b, ed, ep, false, x, y);
@@ -244,7 +244,7 @@ TEST_CASE("dual policy loss with both KL terms (eq. 12), and the dual CDF with w
     Vec<double> tgt(kB);
     for (int i = 0; i < kB; ++i) tgt(i) = 0.3 * i - 0.2;
     a.k().mse(a.gd1(), b, tgt, &wd, true);
-    const std::vector<double> gg = a.gd1().net().grads();
+    const auto gg = a.gd1().net().grads();
     check_grad(a.gd1().net().params(), gg, [&] { return a.k().mse(a.gd1(), b, tgt, &wd, false); });
   }
 }
@@ -275,7 +275,7 @@ TEST_CASE("DSAC-T-Pen critic loss: gradient of the stop-gradient surrogate; pena
   for (Eigen::Index i = 0; i < zeta.size(); ++i) zeta.data()[i] = 4 * r.normal();  // some beyond the clip
   a.targets(b, noise(29), zeta);
   a.critic_loss(a.q1(), b, 1.3, true);
-  const std::vector<double> g = a.q1().net().grads();
+  const auto g = a.q1().net().grads();
   check_grad(a.q1().net().params(), g, [&] { return a.critic_loss(a.q1(), b, 1.3, false, true); });
   // y_μ − y_z only differs by the clipped noise term; both carry r − c
   const M eps = noise(30);
@@ -283,6 +283,6 @@ TEST_CASE("DSAC-T-Pen critic loss: gradient of the stop-gradient surrogate; pena
   for (int i = 0; i < kB; ++i) CHECK(a.y_mu()(i) == doctest::Approx(a.y_z()(i)));
   // policy loss
   a.policy_loss(b, eps, true);
-  const std::vector<double> gp = a.common().pi().net().grads();
+  const auto gp = a.common().pi().net().grads();
   check_grad(a.common().pi().net().params(), gp, [&] { return a.policy_loss(b, eps, false); });
 }

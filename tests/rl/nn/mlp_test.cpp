@@ -39,7 +39,7 @@ TEST_CASE("MLP gradients w.r.t. every parameter and the input match central diff
   net.zero_grad();
   Mat<double> dX;
   net.backward(C, &dX);
-  const std::vector<double> g = net.grads();
+  const auto g = net.grads();
   const double h = 1e-6;
   for (size_t i = 0; i < net.num_params(); ++i) {
     const double p0 = net.params()[i];

@@ -60,7 +60,7 @@ TEST_CASE("gradients through the sample: dL/du, dL/dlog π, the Gaussian and fix
   loss();
   pi.net().zero_grad();
   pi.backward(&cu, cl, &cz, cg, &Zf, cf);
-  const std::vector<double> g = pi.net().grads();
+  const auto g = pi.net().grads();
   const double h = 1e-6;
   for (size_t i = 0; i < g.size(); ++i) {
     const double p0 = pi.net().params()[i];

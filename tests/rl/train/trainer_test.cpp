@@ -1,0 +1,94 @@
+// Trainer: the IS-weight recursion, the dual activation rule, determinism across thread
+// counts, and an end-to-end smoke run of every algorithm.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "rl/algo/registry.hpp"
+#include "rl/train/off_policy.hpp"
+#include "sim/core/registry.hpp"
+
+using namespace fdpi::rl;
+
+TEST_CASE("IS log-weights: stored before the step's ratio, β-decayed, clipped to [log 0.1, log 10]") {
+  LogWeight w;  // β = 0.5
+  const double ratios[5] = {0.2, -0.1, 3.0, -5.0, 0.4};
+  // hand-computed: stored 0, 0.1, 0, 1.1512925, −0.5756463
+  const double expect[5] = {0.0, 0.1, 0.0, 0.5 * std::log(10.0), 0.5 * (0.5 * std::log(10.0) - std::log(10.0))};
+  for (int t = 0; t < 5; ++t) {
+    CHECK(w.stored() == doctest::Approx(expect[t]).epsilon(1e-6));
+    w.advance(ratios[t]);
+  }
+  w.reset();
+  CHECK(w.stored() == 0.f);
+}
+
+TEST_CASE("dual activation: the mean of the last `window` feasible ratios must exceed d") {
+  DualSwitch d(3, 0.95);
+  CHECK_FALSE(d.active());  // empty window
+  d.push(1.0);
+  CHECK(d.active());
+  d.push(1.0);
+  d.push(0.9);  // mean 0.9667
+  CHECK(d.active());
+  d.push(0.8);  // window (1, 0.9, 0.8): mean 0.9
+  CHECK_FALSE(d.active());
+  d.push(1.0);
+  d.push(1.0);  // (0.8, 1, 1): 0.933
+  CHECK_FALSE(d.active());
+  d.push(1.0);  // (1, 1, 1)
+  CHECK(d.active());
+}
+
+namespace {
+std::vector<EvalRow> train(const std::string& algo, const std::string& env, int threads, long steps) {
+  Settings s = algo_settings(algo);
+  declare_trainer_settings(s);
+  s.set("hidden=16", algo);
+  s.set("batch=32", algo);
+  s.set("warmup=200", algo);
+  s.set("eval_every=400", algo);
+  s.set("eval_episodes=1", algo);
+  s.set("steps=" + std::to_string(steps), algo);
+  s.set("threads=" + std::to_string(threads), algo);
+  s.set("dual_threshold=-1", algo);
+  s.set("buffer=20000", algo);  // FDPI: dual sampling from the first update
+  const auto& spec = fdpi::sim::find_env(env)->spec;
+  auto a = make_algorithm(algo, spec.obs_dim, spec.act_dim, s, 5);
+  OffPolicyTrainer t(env, *a, s, 9);
+  std::vector<EvalRow> rows;
+  t.run([&](const EvalRow& r) { rows.push_back(r); }, nullptr);
+  return rows;
+}
+}  // namespace
+
+TEST_CASE("the same seed gives identical rows with 1 and 2 env threads") {
+  for (const char* algo : {"sac", "sac-fdpi"}) {
+    CAPTURE(algo);
+    const auto a = train(algo, "SafetyPointGoal1-v0", 1, 1200), b = train(algo, "SafetyPointGoal1-v0", 2, 1200);
+    REQUIRE(a.size() == b.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+      CHECK(a[i].steps == b[i].steps);
+      CHECK(a[i].ep_ret == b[i].ep_ret);
+      CHECK(a[i].ep_cost == b[i].ep_cost);
+      CHECK(a[i].violation_share == b[i].violation_share);
+      REQUIRE(a[i].metrics.size() == b[i].metrics.size());
+      for (size_t k = 0; k < a[i].metrics.size(); ++k) CHECK(a[i].metrics[k].second == b[i].metrics[k].second);
+    }
+  }
+}
+
+TEST_CASE("every algorithm trains end to end on a tiny budget with finite metrics") {
+  for (const auto& info : algorithms()) {
+    CAPTURE(info.id);
+    const auto rows = train(info.id, info.id == "sac" ? "Pendulum-v1" : "SafetyCarGoal1-v0", 1, 1000);
+    REQUIRE(rows.size() >= 2);
+    CHECK(rows.back().steps == 1000);
+    CHECK(rows.back().updates > 0);
+    for (const auto& [name, v] : rows.back().metrics) {
+      CAPTURE(name);
+      CHECK(std::isfinite(v));
+    }
+    if (info.id.rfind("sac-fdpi", 0) == 0) CHECK(rows.back().dual_active > 0.5);
+  }
+}

@@ -1,0 +1,50 @@
+// An update performs no heap allocation after the first: a counting global allocator
+// around the third update of every algorithm, at the paper's shapes (batch 256, 2×256).
+// (A separate binary: replacing operator new affects everything linked with it.)
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#include <doctest/doctest.h>
+
+#include <Eigen/Core>
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "rl/algo/registry.hpp"
+#include "sim/core/rng.hpp"
+
+static std::atomic<long> g_allocs{0};
+void* operator new(std::size_t n) {
+  ++g_allocs;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+TEST_CASE("no allocation in an update after the first, for every algorithm") {
+  Eigen::setNbThreads(1);
+  for (const auto& info : fdpi::rl::algorithms()) {
+    CAPTURE(info.id);
+    fdpi::rl::Settings s = fdpi::rl::algo_settings(info.id);
+    auto a = fdpi::rl::make_algorithm(info.id, 60, 2, s, 1);
+    fdpi::rl::ReplayBuffer buf(1024, 60, 2, 3);
+    fdpi::sim::Rng r(4);
+    std::vector<float> x(60), u(2), x2(60);
+    for (int k = 0; k < 1024; ++k) {
+      for (auto& v : x) v = float(r.uniform(-1, 1));
+      for (auto& v : x2) v = float(r.uniform(-1, 1));
+      for (auto& v : u) v = float(r.uniform(-1, 1));
+      buf.add(x.data(), u.data(), x2.data(), float(r.uniform()), r.uniform() < 0.3, false, 0.1f, -0.1f, k % 2);
+    }
+    fdpi::rl::Batch<float> b;
+    fdpi::rl::Metrics m;
+    for (int k = 0; k < 2; ++k) {
+      buf.sample(256, b);
+      a->update(b, m);
+    }
+    buf.sample(256, b);
+    const long before = g_allocs.load();
+    a->update(b, m);
+    CHECK(g_allocs.load() - before == 0);
+  }
+}
