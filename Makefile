@@ -32,6 +32,7 @@ test-asan: deps
 
 bench: build
 	@$(BUILD)/bench_env --benchmark_counters_tabular=true
+	@$(BUILD)/bench_update --benchmark_counters_tabular=true
 
 # Regenerate data/reference/nav_scripted.csv (100 episodes per task and policy).
 scripted-table: build

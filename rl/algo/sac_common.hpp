@@ -29,7 +29,8 @@ inline void declare_sac_settings(Settings& s) {
       .def("alpha0", 1.0, "initial entropy temperature")
       .def("grad_clip", 40.0, "global gradient-norm clip per parameter group")
       .def("batch", 256, "batch size")
-      .def("target_entropy", 0, "target entropy; 0 means -dim(U)");
+      .def("target_entropy", 0, "target entropy; 0 means -dim(U)")
+      .def("threads", 1, "threads for the env steps and for the independent networks of an update");
 }
 
 template <typename S>
@@ -188,10 +189,8 @@ class SacCommon {
         dyk_.setZero(B, c->net().out_dim());
         for (Eigen::Index i = 0; i < B; ++i)
           if (bool(pick_a_(i, Eigen::Index(k))) == (m == 0)) dyk_(i, t.col) = dvals_(i, Eigen::Index(k));
-        c->zero_grad();  // (its activations are still those of the forward above)
-        c->backward(dyk_, &duk_);
+        c->backward_action(dyk_, duk_);  // (its activations are still those of the forward above)
         du_ += duk_;
-        c->zero_grad();  // the critics are held fixed: discard their parameter gradients
       }
     }
     return loss;

@@ -2,6 +2,7 @@
 // instance per parameter group (spec algorithms §11: clip at 40, then Adam). Polyak
 // averaging for target networks.
 #pragma once
+#include <Eigen/Core>
 #include <cmath>
 #include <vector>
 
@@ -16,7 +17,8 @@ struct AdamConfig {
 template <typename Scalar>
 class Adam {
  public:
-  Adam(size_t n, AdamConfig cfg = {}) : cfg_(cfg), m_(n, 0.0), v_(n, 0.0) {}
+  using Arr = Eigen::Array<Scalar, Eigen::Dynamic, 1>;
+  Adam(size_t n, AdamConfig cfg = {}) : cfg_(cfg), m_(Arr::Zero(Eigen::Index(n))), v_(Arr::Zero(Eigen::Index(n))) {}
 
   // global L2 norm of g
   static double global_norm(const Scalar* g, size_t n) {
@@ -26,20 +28,22 @@ class Adam {
   }
 
   // one step on params p with gradients g (both of the group's size); returns the
-  // gradient norm before clipping
+  // gradient norm before clipping. Uses the equivalent form
+  //   p ← p − (lr·√(1−β2ᵗ)/(1−β1ᵗ))·m / (√v + eps·√(1−β2ᵗ))
+  // of p ← p − lr·m̂/(√v̂ + eps), vectorised over the group.
   double step(Scalar* p, const Scalar* g) {
-    const size_t n = m_.size();
-    const double norm = global_norm(g, n);
+    const Eigen::Index n = m_.size();
+    const double norm = global_norm(g, size_t(n));
     const double scale = (cfg_.clip_norm > 0 && norm > cfg_.clip_norm) ? cfg_.clip_norm / norm : 1.0;
     ++t_;
     const double bc1 = 1 - std::pow(cfg_.beta1, double(t_)), bc2 = 1 - std::pow(cfg_.beta2, double(t_));
-    for (size_t i = 0; i < n; ++i) {
-      const double gi = double(g[i]) * scale;
-      m_[i] = cfg_.beta1 * m_[i] + (1 - cfg_.beta1) * gi;
-      v_[i] = cfg_.beta2 * v_[i] + (1 - cfg_.beta2) * gi * gi;
-      const double mhat = m_[i] / bc1, vhat = v_[i] / bc2;
-      p[i] = Scalar(double(p[i]) - cfg_.lr * mhat / (std::sqrt(vhat) + cfg_.eps));
-    }
+    const Scalar lr_t = Scalar(cfg_.lr * std::sqrt(bc2) / bc1), eps_t = Scalar(cfg_.eps * std::sqrt(bc2));
+    const Scalar b1 = Scalar(cfg_.beta1), b2 = Scalar(cfg_.beta2), sc = Scalar(scale);
+    Eigen::Map<const Arr> G(g, n);
+    Eigen::Map<Arr> P(p, n);
+    m_ = b1 * m_ + (Scalar(1) - b1) * sc * G;
+    v_ = b2 * v_ + (Scalar(1) - b2) * (sc * G).square();
+    P -= lr_t * m_ / (v_.sqrt() + eps_t);
     return norm;
   }
 
@@ -47,7 +51,7 @@ class Adam {
 
  private:
   AdamConfig cfg_;
-  std::vector<double> m_, v_;
+  Arr m_, v_;
   long t_ = 0;
 };
 

@@ -43,6 +43,8 @@ class Critic {
     dU->resize(din_.rows(), act_);
     *dU = din_.rightCols(act_);
   }
+  // dL/du only for the last forward(): the critic held fixed (no parameter gradients)
+  void backward_action(const Eigen::Ref<const Mat<S>>& dY, Mat<S>& dU) { net_.backward_input(dY, obs_, dU); }
   void zero_grad() { net_.zero_grad(); }
   // one Adam step on the accumulated gradients; returns their norm before clipping
   double step() { return adam_.step(net_.params().data(), net_.grads().data()); }

@@ -27,6 +27,10 @@ using RowVecMap = Eigen::Map<Eigen::Matrix<Scalar, 1, Eigen::Dynamic>>;
 template <typename Scalar>
 using ParamVec = std::vector<Scalar, Eigen::aligned_allocator<Scalar>>;
 
+// GEMM floating-point operations done by every Mlp in this thread (2·m·k·n per product),
+// for the GFLOP/s counters of the benchmarks
+inline thread_local double g_gemm_flops = 0;
+
 template <typename Scalar>
 class Mlp {
  public:
@@ -87,6 +91,7 @@ class Mlp {
       const Mat<Scalar>& in = l == 0 ? x_ : h_[l - 1];
       z_[l].resize(X.rows(), sizes_[l + 1]);
       z_[l].noalias() = in * W(l);
+      g_gemm_flops += 2.0 * double(X.rows()) * sizes_[l] * sizes_[l + 1];
       z_[l].rowwise() += b(l);
       if (l + 1 < layers()) {
         h_[l] = z_[l].cwiseMax(Scalar(0));  // ReLU
@@ -105,16 +110,39 @@ class Mlp {
       if (l + 1 < L) d.array() *= (z_[l].array() > Scalar(0)).template cast<Scalar>();  // ReLU'
       const Mat<Scalar>& in = l == 0 ? x_ : h_[l - 1];
       dW(l).noalias() += in.transpose() * d;
+      g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
       db(l) += d.colwise().sum();
       if (l > 0) {
         delta_[l - 1].resize(d.rows(), sizes_[l]);
         delta_[l - 1].noalias() = d * W(l).transpose();
+        g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
       }
     }
     if (dX) {
       dX->resize(G.rows(), in_dim());
       dX->noalias() = delta_[0] * W(0).transpose();
+      g_gemm_flops += 2.0 * double(G.rows()) * sizes_[0] * sizes_[1];
     }
+  }
+
+  // dL/dX[:, first:] only, for the last forward's batch; no parameter gradients (a network
+  // held fixed, e.g. the critics inside a policy loss, which need only dL/du)
+  void backward_input(const Eigen::Ref<const Mat<Scalar>>& G, int first, Mat<Scalar>& dX) {
+    const int L = layers();
+    delta_[L - 1] = G;
+    for (int l = L - 1; l > 0; --l) {
+      Mat<Scalar>& d = delta_[l];
+      if (l + 1 < L) d.array() *= (z_[l].array() > Scalar(0)).template cast<Scalar>();
+      delta_[l - 1].resize(d.rows(), sizes_[l]);
+      delta_[l - 1].noalias() = d * W(l).transpose();
+      g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
+    }
+    Mat<Scalar>& d0 = delta_[0];
+    if (L > 1) d0.array() *= (z_[0].array() > Scalar(0)).template cast<Scalar>();
+    const int k = in_dim() - first;
+    dX.resize(G.rows(), k);
+    dX.noalias() = d0 * W(0).bottomRows(k).transpose();
+    g_gemm_flops += 2.0 * double(G.rows()) * k * sizes_[1];
   }
 
   void zero_grad() { std::fill(grads_.begin(), grads_.end(), Scalar(0)); }

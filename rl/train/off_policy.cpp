@@ -21,8 +21,7 @@ void declare_trainer_settings(Settings& s) {
       .def("fea_window", 1000, "FDPI: updates in the feasible-ratio window")
       .def("dual_threshold", 0.95, "FDPI: dual activation threshold d")
       .def("is_beta", 0.5, "FDPI: decay β of the cumulative log importance weights")
-      .def("is_clip", 10.0, "FDPI: per-step ratio clip [1/c, c]")
-      .def("threads", 1, "threads for the env steps");
+      .def("is_clip", 10.0, "FDPI: per-step ratio clip [1/c, c]");
 }
 
 OffPolicyTrainer::OffPolicyTrainer(std::string env_id, OffPolicyAlgorithm<float>& algo, const Settings& settings,
