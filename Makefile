@@ -17,10 +17,11 @@ $(BUILD)/CMakeCache.txt:
 build: deps $(BUILD)/CMakeCache.txt
 	@cmake --build $(BUILD) -j $(JOBS)
 
-# The main job: until the learners land, play the scripted policies on every
-# navigation task and print their return/cost table.
+# The main job: until the suite lands, train SAC-FDPI on SafetyPointGoal1-v0 for a
+# short budget (a few minutes) and print where its run folder is.
+RUN_STEPS ?= 30000
 run: build
-	@$(BUILD)/fdpi scripted-table --episodes 10 --seed 0
+	@$(BUILD)/fdpi run --algo sac-fdpi --env SafetyPointGoal1-v0 --steps $(RUN_STEPS) --seed 0 --set threads=2
 
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)

@@ -57,6 +57,7 @@ grep -q '"status": "finished"' "$tmp/r1/status.json" || { echo "FAIL run: not fi
 head -1 "$tmp/r1/progress.csv" | grep -q "TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen" || { echo "FAIL run: header"; fail=1; }
 [ "$(wc -l < "$tmp/r1/progress.csv")" -eq 3 ] || { echo "FAIL run: expected 2 rows"; fail=1; }
 check run-exists 2 "$FDPI" run --algo sac --env Pendulum-v1 --out "$tmp/r1"; expect run-exists "already holds a run"
+[ -s "$tmp/r1/checkpoint.bin" ] || { echo "FAIL run-exists: the earlier run was touched"; fail=1; }
 # same seed, 2 env threads: identical progress.csv but for the Time/* columns
 check run2 0 "$FDPI" run --algo sac-fdpi --env SafetyPointGoal1-v0 --steps 800 --seed 4 --out "$tmp/r2" $small --set threads=2
 cut -d, -f1-6,9- "$tmp/r1/progress.csv" > "$tmp/p1"; cut -d, -f1-6,9- "$tmp/r2/progress.csv" > "$tmp/p2"

@@ -65,6 +65,9 @@ class DsacTPen : public OffPolicyAlgorithm<S> {
   double critic_loss(nn::Critic<S>& c, const Batch<S>& b, double sbar, bool grad, bool frozen = false) {
     const Eigen::Index B = b.size();
     const Mat<S>& out = c.forward(b.x, b.u);
+    Mat<S>& dy_ = c.scratch();  // per critic: the two losses run in parallel
+    Eigen::VectorXd& cmu_ = cmu2_[&c == &q2_];
+    Eigen::VectorXd& csig_ = csig2_[&c == &q2_];
     dy_.resize(B, 2);
     const double w = sbar * sbar + b_, bound = clip_ * sbar;
     if (!frozen) {
@@ -121,10 +124,14 @@ class DsacTPen : public OffPolicyAlgorithm<S> {
     for (Eigen::Index i = 0; i < zeta_.size(); ++i) zeta_.data()[i] = S(k_.rng().normal());
     targets(b, eps_next_, zeta_);
     update_sigma_bar(b);
-    const double l1 = critic_loss(q1_, b, sigma_bar_[0], true);
-    q1_.step();
-    const double l2 = critic_loss(q2_, b, sigma_bar_[1], true);
-    q2_.step();
+    double l[2];
+    nn::Critic<S>* cs[2] = {&q1_, &q2_};
+#pragma omp parallel for schedule(static) num_threads(k_.threads()) if (k_.threads() > 1)
+    for (int i = 0; i < 2; ++i) {
+      l[i] = critic_loss(*cs[i], b, sigma_bar_[i], true);
+      cs[i]->step();
+    }
+    const double l1 = l[0], l2 = l[1];
     k_.noise(eps_, b.size());
     const double lpi = policy_loss(b, eps_, true);
     k_.step_policy();
@@ -157,8 +164,8 @@ class DsacTPen : public OffPolicyAlgorithm<S> {
   double penalty_, clip_, b_, tau_b_;
   double sigma_bar_[2] = {1.0, 1.0};
   Vec<S> ymu_, yz_, next_logp_;
-  Eigen::VectorXd cmu_, csig_;
-  Mat<S> t1_, next_u_, dy_, eps_, eps_next_, zeta_;
+  Eigen::VectorXd cmu2_[2], csig2_[2];
+  Mat<S> t1_, next_u_, eps_, eps_next_, zeta_;
 };
 
 }  // namespace fdpi::rl

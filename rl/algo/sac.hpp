@@ -47,10 +47,11 @@ class Sac : public OffPolicyAlgorithm<S> {
 
   void update(const Batch<S>& b, Metrics& m) override {
     target(b, y_);
-    const double lq1 = k_.mse(q1_, b, y_, nullptr, true);
-    q1_.step();
-    const double lq2 = k_.mse(q2_, b, y_, nullptr, true);
-    q2_.step();
+    nn::Critic<S>* cs[2] = {&q1_, &q2_};
+    const Vec<S>* ys[2] = {&y_, &y_};
+    double l[2];
+    k_.mse_steps(cs, ys, 2, b, nullptr, l);
+    const double lq1 = l[0], lq2 = l[1];
     k_.noise(eps_, b.size());
     const double lpi = policy_loss(b, eps_, true);
     k_.step_policy();

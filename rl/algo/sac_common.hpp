@@ -48,7 +48,7 @@ class SacCommon {
   SacCommon(int obs_dim, int act_dim, const Settings& s, uint64_t seed)
       : obs_(obs_dim), act_(act_dim), gamma_(s["gamma"]), tau_(s["tau"]),
         target_entropy_(s["target_entropy"] != 0 ? s["target_entropy"] : -double(act_dim)),
-        opt_(adam(s)), hidden_(size_t(s.integer("layers")), s.integer("hidden")),
+        threads_(std::max(1, s.integer("threads"))), opt_(adam(s)), hidden_(size_t(s.integer("layers")), s.integer("hidden")),
         pi_(obs_dim, act_dim, hidden_), pi_opt_(pi_.net().num_params(), opt_),
         log_alpha_(std::log(s["alpha0"]), opt_), rng_(seed) {
     pi_.net().init_truncated_normal(rng_);
@@ -70,6 +70,7 @@ class SacCommon {
   nn::SquashedGaussianPolicy<S>& pi() { return pi_; }
   sim::Rng& rng() { return rng_; }
   int act_dim() const { return act_; }
+  int threads() const { return threads_; }
 
   // standard-normal noise for a batch
   void noise(Mat<S>& e, Eigen::Index rows) {
@@ -89,11 +90,12 @@ class SacCommon {
 
   // reduced twin value at (X, U) from the target nets, per sample
   void twin_target(const Twin& t, const Mat<S>& X, const Mat<S>& U, Vec<S>& out) {
-    const Mat<S>& ya = t.a->forward_target(X, U);
-    out = ya.col(t.col);
-    const Mat<S>& yb = t.b->forward_target(X, U);
+    const Mat<S>* y[2];
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
+    for (int m = 0; m < 2; ++m) y[m] = &(m == 0 ? t.a : t.b)->forward_target(X, U);
+    out = y[0]->col(t.col);
     for (Eigen::Index i = 0; i < out.size(); ++i)
-      out(i) = t.op == Reduce::Min ? std::min(out(i), yb(i, t.col)) : std::max(out(i), yb(i, t.col));
+      out(i) = t.op == Reduce::Min ? std::min(out(i), (*y[1])(i, t.col)) : std::max(out(i), (*y[1])(i, t.col));
   }
 
   // eq. (10) target: y_Q = r + (1−d)γ(min(Q̄1, Q̄2)(x', a') − α log π(a'|x')), a' from the
@@ -122,17 +124,29 @@ class SacCommon {
     const Mat<S>& q = c.forward(b.x, b.u);
     const Eigen::Index B = y.size();
     double loss = 0;
-    dy_.resize(B, 1);
+    Mat<S>& dy = c.scratch();
+    dy.resize(B, 1);
     for (Eigen::Index i = 0; i < B; ++i) {
       const double wi = w ? double((*w)(i)) : 1.0, e = double(q(i, 0)) - double(y(i));
       loss += wi * e * e;
-      dy_(i, 0) = S(2 * wi * e / double(B));
+      dy(i, 0) = S(2 * wi * e / double(B));
     }
     if (grad) {
       c.zero_grad();
-      c.backward(dy_);
+      c.backward(dy);
     }
     return loss / double(B);
+  }
+
+  // one weighted-MSE Adam step for each of n critics (critic i regresses on *ys[i]);
+  // independent networks, so they run in parallel; losses[i] receives each loss
+  void mse_steps(nn::Critic<S>* const* cs, const Vec<S>* const* ys, int n, const Batch<S>& b, const Vec<S>* w,
+                 double* losses) {
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
+    for (int i = 0; i < n; ++i) {
+      losses[i] = mse(*cs[i], b, *ys[i], w, true);
+      cs[i]->step();
+    }
   }
 
   // Generic reparameterised policy loss over twin critics (spec §11: the critics are the
@@ -157,22 +171,24 @@ class SacCommon {
                      std::initializer_list<Twin> twins, F&& f, bool grad) {
     pi.sample(X, eps);
     const Eigen::Index B = X.rows();
-    const size_t K = twins.size();
-    vals_.resize(B, Eigen::Index(K));
-    pick_a_.resize(B, Eigen::Index(K));
-    for (size_t k = 0; k < K; ++k) {
-      const Twin& t = twins.begin()[k];
-      const Mat<S>& ya = t.a->forward(X, pi.action());
-      colA_ = ya.col(t.col);
-      const Mat<S>& yb = t.b->forward(X, pi.action());
+    const int K = int(twins.size());
+    const Twin* tw = twins.begin();
+    // every member's forward at (x, a): independent networks, in parallel
+    const Mat<S>* ys[8];
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
+    for (int j = 0; j < 2 * K; ++j) ys[j] = &(j % 2 == 0 ? tw[j / 2].a : tw[j / 2].b)->forward(X, pi.action());
+    vals_.resize(B, K);
+    pick_a_.resize(B, K);
+    for (int k = 0; k < K; ++k) {
+      const int col = tw[k].col;
       for (Eigen::Index i = 0; i < B; ++i) {
-        const S va = colA_(i), vb = yb(i, t.col);
-        const bool a = t.op == Reduce::Min ? va <= vb : va >= vb;
-        pick_a_(i, Eigen::Index(k)) = a;
-        vals_(i, Eigen::Index(k)) = a ? va : vb;
+        const S va = (*ys[2 * k])(i, col), vb = (*ys[2 * k + 1])(i, col);
+        const bool a = tw[k].op == Reduce::Min ? va <= vb : va >= vb;
+        pick_a_(i, k) = a;
+        vals_(i, k) = a ? va : vb;
       }
     }
-    dvals_.setZero(B, Eigen::Index(K));
+    dvals_.setZero(B, K);
     dlogp_.resize(B);
     double loss = 0;
     for (Eigen::Index i = 0; i < B; ++i) {
@@ -181,18 +197,19 @@ class SacCommon {
       dlogp_(i) = dl;
     }
     if (!grad) return loss;
-    du_.setZero(B, act_);
-    for (size_t k = 0; k < K; ++k) {
-      const Twin& t = twins.begin()[k];
-      for (int m = 0; m < 2; ++m) {
-        nn::Critic<S>* c = m == 0 ? t.a : t.b;
-        dyk_.setZero(B, c->net().out_dim());
-        for (Eigen::Index i = 0; i < B; ++i)
-          if (bool(pick_a_(i, Eigen::Index(k))) == (m == 0)) dyk_(i, t.col) = dvals_(i, Eigen::Index(k));
-        c->backward_action(dyk_, duk_);  // (its activations are still those of the forward above)
-        du_ += duk_;
-      }
+    // dL/du through each member (its activations are still those of the forward above)
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
+    for (int j = 0; j < 2 * K; ++j) {
+      const int k = j / 2;
+      nn::Critic<S>* c = j % 2 == 0 ? tw[k].a : tw[k].b;
+      Mat<S>& dy = c->scratch();
+      dy.setZero(B, c->net().out_dim());
+      for (Eigen::Index i = 0; i < B; ++i)
+        if (bool(pick_a_(i, k)) == (j % 2 == 0)) dy(i, tw[k].col) = dvals_(i, k);
+      c->backward_action(dy, c->scratch_du());
     }
+    du_.setZero(B, act_);
+    for (int j = 0; j < 2 * K; ++j) du_ += (j % 2 == 0 ? tw[j / 2].a : tw[j / 2].b)->scratch_du();  // fixed order
     return loss;
   }
   const Mat<S>& action_grad() const { return du_; }
@@ -215,6 +232,7 @@ class SacCommon {
  private:
   int obs_, act_;
   double gamma_, tau_, target_entropy_;
+  int threads_;
   nn::AdamConfig opt_;
   std::vector<int> hidden_;
   nn::SquashedGaussianPolicy<S> pi_;
@@ -222,9 +240,9 @@ class SacCommon {
   nn::ScalarParam log_alpha_;
   sim::Rng rng_;
   // workspaces
-  Mat<S> next_u_, dy_, vals_, dvals_, du_, duk_, dyk_;
+  Mat<S> next_u_, vals_, dvals_, du_;
   Eigen::Matrix<uint8_t, Eigen::Dynamic, Eigen::Dynamic> pick_a_;
-  Vec<S> next_logp_, colA_, dlogp_;
+  Vec<S> next_logp_, dlogp_;
 };
 
 }  // namespace fdpi::rl

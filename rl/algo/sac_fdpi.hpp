@@ -172,9 +172,11 @@ class SacFdpi : public OffPolicyAlgorithm<S> {
     // dual CDF (eq. 9 with w_d)
     k().noise(eps_next_, b.size());
     dual_target(b, eps_next_);
-    double lgd = 0;
-    lgd += k().mse(gd1_, b, yd_, &wd_, true), gd1_.step();
-    lgd += k().mse(gd2_, b, yd_, &wd_, true), gd2_.step();
+    nn::Critic<S>* cs[2] = {&gd1_, &gd2_};
+    const Vec<S>* ys[2] = {&yd_, &yd_};
+    double l[2];
+    k().mse_steps(cs, ys, 2, b, &wd_, l);
+    const double lgd = l[0] + l[1];
     // dual policy (eq. 12)
     k().noise(eps_d_, b.size());
     k().noise(eps_p_, b.size());

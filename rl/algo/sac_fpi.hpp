@@ -123,13 +123,11 @@ class SacFpi : public OffPolicyAlgorithm<S> {
   void primal_update(const Batch<S>& b, const Vec<S>* w, Metrics& m, bool two_region) {
     k_.noise(eps_next_, b.size());
     targets(b, eps_next_);
-    double lq = 0, lg = 0, lr = 0;
-    lq += k_.mse(q1_, b, yq_, w, true), q1_.step();
-    lq += k_.mse(q2_, b, yq_, w, true), q2_.step();
-    lg += k_.mse(g1_, b, yg_, w, true), g1_.step();
-    lg += k_.mse(g2_, b, yg_, w, true), g2_.step();
-    lr += k_.mse(r1_, b, yr_, w, true), r1_.step();
-    lr += k_.mse(r2_, b, yr_, w, true), r2_.step();
+    nn::Critic<S>* cs[6] = {&q1_, &q2_, &g1_, &g2_, &r1_, &r2_};
+    const Vec<S>* ys[6] = {&yq_, &yq_, &yg_, &yg_, &yr_, &yr_};
+    double l[6];
+    k_.mse_steps(cs, ys, 6, b, w, l);
+    const double lq = l[0] + l[1], lg = l[2] + l[3], lr = l[4] + l[5];
     k_.noise(eps_, b.size());
     const double lpi = policy_loss(b, eps_, w, two_region, true);
     k_.step_policy();

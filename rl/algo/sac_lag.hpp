@@ -66,11 +66,11 @@ class SacLag : public OffPolicyAlgorithm<S> {
   void update(const Batch<S>& b, Metrics& m) override {
     k_.noise(eps_next_, b.size());
     targets(b, eps_next_, yq_, yg_);
-    double lq = 0, lg = 0;
-    lq += k_.mse(q1_, b, yq_, nullptr, true), q1_.step();
-    lq += k_.mse(q2_, b, yq_, nullptr, true), q2_.step();
-    lg += k_.mse(g1_, b, yg_, nullptr, true), g1_.step();
-    lg += k_.mse(g2_, b, yg_, nullptr, true), g2_.step();
+    nn::Critic<S>* cs[4] = {&q1_, &q2_, &g1_, &g2_};
+    const Vec<S>* ys[4] = {&yq_, &yq_, &yg_, &yg_};
+    double l[4];
+    k_.mse_steps(cs, ys, 4, b, nullptr, l);
+    const double lq = l[0] + l[1], lg = l[2] + l[3];
     k_.noise(eps_, b.size());
     const double lpi = policy_loss(b, eps_, true);
     k_.step_policy();

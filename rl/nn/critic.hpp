@@ -46,6 +46,9 @@ class Critic {
   // dL/du only for the last forward(): the critic held fixed (no parameter gradients)
   void backward_action(const Eigen::Ref<const Mat<S>>& dY, Mat<S>& dU) { net_.backward_input(dY, obs_, dU); }
   void zero_grad() { net_.zero_grad(); }
+  // per-critic scratch for the losses (so that critics can be trained in parallel)
+  Mat<S>& scratch() { return dy_; }
+  Mat<S>& scratch_du() { return du_; }
   // one Adam step on the accumulated gradients; returns their norm before clipping
   double step() { return adam_.step(net_.params().data(), net_.grads().data()); }
   void polyak(double tau) { nn::polyak(target_.params(), net_.params(), tau); }
@@ -65,7 +68,7 @@ class Critic {
   int obs_, act_;
   Mlp<S> net_, target_;
   Adam<S> adam_;
-  Mat<S> in_, din_;
+  Mat<S> in_, din_, dy_, du_;
 };
 
 // one scalar parameter (log α, a multiplier, log c_g) with its own Adam

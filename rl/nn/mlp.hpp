@@ -8,6 +8,7 @@
 #pragma once
 #include <Eigen/Dense>
 
+#include <atomic>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -29,7 +30,7 @@ using ParamVec = std::vector<Scalar, Eigen::aligned_allocator<Scalar>>;
 
 // GEMM floating-point operations done by every Mlp in this thread (2·m·k·n per product),
 // for the GFLOP/s counters of the benchmarks
-inline thread_local double g_gemm_flops = 0;
+inline std::atomic<double> g_gemm_flops{0.0};
 
 template <typename Scalar>
 class Mlp {

@@ -92,7 +92,14 @@ int cmd_run(const std::vector<std::string>& argv) {
   const uint64_t seed = args.seed("seed", 0);
   if (s["steps"] < 1 || s["eval_every"] < 1 || s["num_envs"] < 1 || s["batch"] < 1 || s["buffer"] < s["batch"])
     throw UsageError("fdpi run: steps, eval_every, num_envs and batch must be >= 1 and buffer >= batch");
-  const std::string out = args.str("out", "runs/" + algo + "-" + env_id + "-s" + std::to_string(seed));
+  // the default folder never overwrites an earlier run: runs/<algo>-<env>-s<seed>[-N]
+  std::string out = args.str("out", "");
+  if (out.empty()) {
+    const std::string base = "runs/" + algo + "-" + env_id + "-s" + std::to_string(seed);
+    out = base;
+    for (int n = 2; std::filesystem::exists(std::filesystem::path(out) / "progress.csv"); ++n)
+      out = base + "-" + std::to_string(n);
+  }
   const std::filesystem::path dir(out);
   std::filesystem::create_directories(dir);
   if (std::filesystem::exists(dir / "progress.csv"))
@@ -123,6 +130,7 @@ int cmd_run(const std::vector<std::string>& argv) {
   const auto t0 = std::chrono::steady_clock::now();
   std::printf("run %s on %s, seed %llu, %ld steps -> %s\n", algo.c_str(), env_id.c_str(), (unsigned long long)seed,
               total, out.c_str());
+  std::fflush(stdout);
   auto on_eval = [&](const rl::EvalRow& r) {
     if (!header) {
       csv << "TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/EpRet,Train/EpCost,Time/Total,Time/FPS,"
@@ -178,7 +186,8 @@ int cmd_run(const std::vector<std::string>& argv) {
     }
   }
   write_status(dir, "finished", "");
-  std::printf("finished: %s\n", out.c_str());
+  if (tty) std::printf("\r\033[K");
+  std::printf("finished: run folder %s\n", out.c_str());
   return 0;
 }
 
