@@ -148,8 +148,10 @@ void OffPolicyTrainer::run(const std::function<void(const EvalRow&)>& on_eval,
     for (int i = 0; i < n_envs; ++i) {
       const float* x2 = venv.done(i) ? venv.final_obs() + size_t(i) * od : venv.obs() + size_t(i) * od;
       const float c = venv.costs()[i] > 0 ? 1.f : 0.f;  // binary training cost
-      // stored weights: primal env carries L_p, the dual env L_d (spec §16)
+      // stored weights: primal env carries L_p, the dual env L_d (spec §16); while the dual
+      // policy is off every env acts with π_p and all log-weights are 0
       const bool is_dual_env = dual_algo && i == n_envs - 1;
+      if (!dual_on) lw[i].reset();
       const float lp = is_dual_env ? 0.f : lw[i].stored(), ld = is_dual_env ? lw[i].stored() : 0.f;
       buffer.add(&X(i, 0), &act[size_t(i) * ad], x2, venv.rewards()[i] * reward_scale, c, venv.terminated(i), lp,
                  ld, dual_on && is_dual_env);

@@ -41,7 +41,8 @@ TEST_CASE("dual activation: the mean of the last `window` feasible ratios must e
 }
 
 namespace {
-std::vector<EvalRow> train(const std::string& algo, const std::string& env, int threads, long steps) {
+std::vector<EvalRow> train(const std::string& algo, const std::string& env, int threads, long steps,
+                           double dual_threshold = -1) {
   Settings s = algo_settings(algo);
   declare_trainer_settings(s);
   s.set("hidden=16", algo);
@@ -51,8 +52,8 @@ std::vector<EvalRow> train(const std::string& algo, const std::string& env, int 
   s.set("eval_episodes=1", algo);
   s.set("steps=" + std::to_string(steps), algo);
   s.set("threads=" + std::to_string(threads), algo);
-  s.set("dual_threshold=-1", algo);
-  s.set("buffer=20000", algo);  // FDPI: dual sampling from the first update
+  s.set("dual_threshold=" + std::to_string(dual_threshold), algo);  // -1: FDPI's dual from the first update
+  s.set("buffer=20000", algo);
   const auto& spec = fdpi::sim::find_env(env)->spec;
   auto a = make_algorithm(algo, spec.obs_dim, spec.act_dim, s, 5);
   OffPolicyTrainer t(env, *a, s, 9);
@@ -76,6 +77,24 @@ TEST_CASE("the same seed gives identical rows with 1 and 2 env threads") {
       for (size_t k = 0; k < a[i].metrics.size(); ++k) CHECK(a[i].metrics[k].second == b[i].metrics[k].second);
     }
   }
+}
+
+double metric(const EvalRow& r, const std::string& name) {
+  for (const auto& [k, v] : r.metrics)
+    if (k == name) return v;
+  FAIL("no metric " << name);
+  return 0;
+}
+
+TEST_CASE("FDPI sampler: weights ≠ 1 only while the dual policy acts") {
+  const auto on = train("sac-fdpi", "SafetyPointGoal1-v0", 1, 1200, -1.0);
+  CHECK(on.back().dual_active == 1.0);
+  CHECK(metric(on.back(), "Weight/dual_mean") != 1.0);     // primal-env samples carry L_p
+  CHECK(metric(on.back(), "Weight/primal_mean") != 1.0);   // dual-env samples carry L_d
+  const auto off = train("sac-fdpi", "SafetyPointGoal1-v0", 1, 1200, 2.0);  // never active
+  CHECK(off.back().dual_active == 0.0);
+  CHECK(metric(off.back(), "Weight/dual_mean") == 1.0);
+  CHECK(metric(off.back(), "Weight/primal_mean") == 1.0);
 }
 
 TEST_CASE("every algorithm trains end to end on a tiny budget with finite metrics") {
