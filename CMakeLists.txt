@@ -18,7 +18,8 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE OFF)
 
 # No -ffast-math anywhere: results must be bit-identical for a seed.
-add_compile_options(-Wall -Wextra -ffp-contract=off)
+# (-Wno-maybe-uninitialized: GCC 12 reports Eigen's AVX intrinsics spuriously)
+add_compile_options(-Wall -Wextra -Wno-maybe-uninitialized -ffp-contract=off)
 if(FDPI_NATIVE)
   add_compile_options(-march=native)
 endif()

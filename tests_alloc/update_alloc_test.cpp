@@ -12,6 +12,8 @@
 #include "rl/algo/registry.hpp"
 #include "sim/core/rng.hpp"
 
+// the replacements pair malloc with free; GCC cannot see that they replace the builtins
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 static std::atomic<long> g_allocs{0};
 void* operator new(std::size_t n) {
   ++g_allocs;

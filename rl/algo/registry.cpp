@@ -30,8 +30,8 @@ Settings algo_settings(const std::string& id) {
   if (id == "sac") return sac_settings();
   if (id == "sac-lag") return sac_lag_settings();
   if (id == "sac-fpi") return sac_fpi_settings();
-  if (id == "sac-fdpi") return sac_fdpi_settings(false);
-  if (id == "sac-fdpi-paper") return sac_fdpi_settings(true);
+  if (id == "sac-fdpi") return sac_fdpi_settings();
+  if (id == "sac-fdpi-paper") return sac_fdpi_settings();
   if (id == "dsac-t-pen") return dsac_t_pen_settings();
   throw UnknownSetting("unknown algorithm '" + id + "' (accepted: " + accepted() + ")");
 }

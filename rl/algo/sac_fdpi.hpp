@@ -19,7 +19,8 @@
 
 namespace fdpi::rl {
 
-inline Settings sac_fdpi_settings(bool paper) {
+// (the paper's variant has the same settings; its trainer defaults differ: is_beta = 1)
+inline Settings sac_fdpi_settings() {
   Settings s;
   declare_fpi_settings(s);
   s.def("target_kl", 5.0, "KL bound δ of the dual policy");

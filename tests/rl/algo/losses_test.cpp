@@ -220,7 +220,7 @@ TEST_CASE("FPI adaptive parameters: λ1, λ2 ≥ 0, c_g moves by one Adam step")
 TEST_CASE("dual policy loss with both KL terms (eq. 12), and the dual CDF with w_d") {
   for (bool paper : {false, true}) {
     CAPTURE(paper);
-    SacFdpi<double> a(kObs, kAct, small(sac_fdpi_settings(paper)), 19, paper);
+    SacFdpi<double> a(kObs, kAct, small(sac_fdpi_settings()), 19, paper);
     const Batch<double> b = batch(20);
     a.weights(b);
     a.lambda3().value = 0.6;
@@ -250,14 +250,14 @@ TEST_CASE("dual policy loss with both KL terms (eq. 12), and the dual CDF with w
 }
 
 TEST_CASE("FDPI weights: w_p = exp(L_d), w_d = exp(L_p); the paper's adds the current ratio") {
-  SacFdpi<double> a(kObs, kAct, small(sac_fdpi_settings(false)), 24, false);
+  SacFdpi<double> a(kObs, kAct, small(sac_fdpi_settings()), 24, false);
   const Batch<double> b = batch(25);
   a.weights(b);
   for (int i = 0; i < kB; ++i) {
     CHECK(a.primal_weights()(i) == doctest::Approx(std::exp(b.ld(i))));
     CHECK(a.dual_weights()(i) == doctest::Approx(std::exp(b.lp(i))));
   }
-  SacFdpi<double> p(kObs, kAct, small(sac_fdpi_settings(true)), 24, true);
+  SacFdpi<double> p(kObs, kAct, small(sac_fdpi_settings()), 24, true);
   p.weights(b);
   int changed = 0;
   for (int i = 0; i < kB; ++i) {
