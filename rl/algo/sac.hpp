@@ -54,9 +54,7 @@ class Sac : public OffPolicyAlgorithm<S> {
     const double lq1 = l[0], lq2 = l[1];
     k_.noise(eps_, b.size());
     const double lpi = policy_loss(b, eps_, true);
-    k_.step_policy();
-    const double mean_logp = k_.pi().log_prob().mean();
-    k_.alpha_step(mean_logp);
+    const double mean_logp = k_.step_policy_and_alpha();
     q1_.polyak(k_.tau());
     q2_.polyak(k_.tau());
     m.put("Loss/Q", 0.5 * (lq1 + lq2));

@@ -222,6 +222,14 @@ class SacCommon {
   void alpha_step(double mean_logp) { log_alpha_.step(-(mean_logp + target_entropy_)); }
 
   double step_policy() { return pi_opt_.step(pi_.net().params().data(), pi_.net().grads().data()); }
+  // the π step on the gradients of the last policy loss, then the α step on that sample's
+  // (unweighted) mean log π; returns the mean log π
+  double step_policy_and_alpha() {
+    step_policy();
+    const double mean_logp = pi_.log_prob().mean();
+    alpha_step(mean_logp);
+    return mean_logp;
+  }
 
   double gamma() const { return gamma_; }
   double tau() const { return tau_; }

@@ -130,9 +130,7 @@ class SacFpi : public OffPolicyAlgorithm<S> {
     const double lq = l[0] + l[1], lg = l[2] + l[3], lr = l[4] + l[5];
     k_.noise(eps_, b.size());
     const double lpi = policy_loss(b, eps_, w, two_region, true);
-    k_.step_policy();
-    const double mean_logp = k_.pi().log_prob().mean();  // α uses the unweighted mean
-    k_.alpha_step(mean_logp);
+    const double mean_logp = k_.step_policy_and_alpha();  // α uses the unweighted mean
     gold_ = k_.policy_values().col(1);
     if (two_region) {
       fea_ratio_ = fea_.mean();

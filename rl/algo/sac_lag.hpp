@@ -73,9 +73,7 @@ class SacLag : public OffPolicyAlgorithm<S> {
     const double lq = l[0] + l[1], lg = l[2] + l[3];
     k_.noise(eps_, b.size());
     const double lpi = policy_loss(b, eps_, true);
-    k_.step_policy();
-    const double mean_logp = k_.pi().log_prob().mean();
-    k_.alpha_step(mean_logp);
+    const double mean_logp = k_.step_policy_and_alpha();
     const double mean_g = k_.policy_values().col(1).mean();
     if (count_ % delay_ == 0) {
       lambda_.step(cost_lim_ - mean_g);
