@@ -49,6 +49,7 @@ check run-unknown-algo 2 "$FDPI" run --algo ppo9 --env Pendulum-v1; expect run-u
 check run-unknown-set 2 "$FDPI" run --algo sac --env Pendulum-v1 --set colour=3 --out "$tmp/x"
 expect run-unknown-set "unknown setting 'colour'"
 check run-bad-set 2 "$FDPI" run --algo sac --env Pendulum-v1 --set lr=fast --out "$tmp/x"
+check run-inf-set 2 "$FDPI" run --algo sac --env Pendulum-v1 --set lr=inf --out "$tmp/x"; expect run-inf-set "finite number"
 check run-unknown-env 2 "$FDPI" run --algo sac --env Pendulum-v9; expect run-unknown-env "Pendulum-v1"
 small="--set hidden=16 --set batch=32 --set warmup=200 --set eval_every=400 --set eval_episodes=1 --set buffer=5000"
 check run 0 "$FDPI" run --algo sac-fdpi --env SafetyPointGoal1-v0 --steps 800 --seed 4 --out "$tmp/r1" $small --set threads=1

@@ -1,6 +1,8 @@
 // Named numeric hyperparameters with defaults; `--set key=value` overrides are checked
 // against the algorithm's own keys.
 #pragma once
+#include <cmath>
+#include <cstdlib>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -41,8 +43,8 @@ class Settings {
     }
     char* end = nullptr;
     const double v = std::strtod(val.c_str(), &end);
-    if (val.empty() || *end != '\0' || !(v == v))
-      throw UnknownSetting("setting '" + key + "' needs a number, got '" + val + "'");
+    if (val.empty() || *end != '\0' || !std::isfinite(v))
+      throw UnknownSetting("setting '" + key + "' needs a finite number, got '" + val + "'");
     values_[key] = v;
   }
   const std::map<std::string, double>& values() const { return values_; }
