@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(fdpi VERSION 0.1.0 LANGUAGES CXX)
+project(fdpi VERSION 0.1.0 LANGUAGES C CXX)
 
 # ---- options ---------------------------------------------------------------
 option(FDPI_NATIVE   "Compile for the building machine's CPU (-march=native)" ON)
@@ -42,13 +42,32 @@ add_subdirectory("${FDPI_BOX2D_SRC}/src" box2d EXCLUDE_FROM_ALL)
 # Box2D's own sources: no warnings from code that is not ours
 target_compile_options(box2d PRIVATE -w)
 
+# ---- libccd, static, from Debian's source package (libode.a calls its MPR routines) --
+set(FDPI_CCD_SRC "${CMAKE_SOURCE_DIR}/.deps/libccd" CACHE PATH
+    "libccd source tree (Debian's source package, unpacked by `make deps`)")
+if(NOT EXISTS "${FDPI_CCD_SRC}/src/mpr.c")
+  message(FATAL_ERROR "libccd source not found at ${FDPI_CCD_SRC}: run `make deps` first")
+endif()
+file(WRITE "${CMAKE_BINARY_DIR}/ccd_config/ccd/config.h"
+     "#ifndef __CCD_CONFIG_H__\n#define __CCD_CONFIG_H__\n#define CCD_DOUBLE\n#endif\n")
+add_library(fdpi_ccd STATIC ${FDPI_CCD_SRC}/src/ccd.c ${FDPI_CCD_SRC}/src/mpr.c
+            ${FDPI_CCD_SRC}/src/polytope.c ${FDPI_CCD_SRC}/src/support.c ${FDPI_CCD_SRC}/src/vec3.c)
+target_include_directories(fdpi_ccd PRIVATE "${CMAKE_BINARY_DIR}/ccd_config" "${FDPI_CCD_SRC}/src")
+target_compile_definitions(fdpi_ccd PRIVATE CCD_STATIC_DEFINE)
+target_compile_options(fdpi_ccd PRIVATE -w)
+# ODE: Debian's static libode.a (double precision)
+find_library(FDPI_ODE_LIB NAMES libode.a ode REQUIRED)
+find_path(FDPI_ODE_INCLUDE ode/ode.h REQUIRED)
+
 # ---- the simulator library (sim/) -------------------------------------------
 file(GLOB_RECURSE FDPI_SIM_SOURCES CONFIGURE_DEPENDS sim/*.cpp)
 add_library(fdpi_sim STATIC ${FDPI_SIM_SOURCES})
 target_include_directories(fdpi_sim PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_options(fdpi_sim PUBLIC ${OpenMP_CXX_FLAGS})
 target_link_options(fdpi_sim PUBLIC ${OpenMP_CXX_FLAGS})
-target_link_libraries(fdpi_sim PUBLIC box2d)
+target_compile_definitions(fdpi_sim PUBLIC dDOUBLE)
+target_include_directories(fdpi_sim PUBLIC ${FDPI_ODE_INCLUDE})
+target_link_libraries(fdpi_sim PUBLIC box2d ${FDPI_ODE_LIB} fdpi_ccd Eigen3::Eigen)
 
 # ---- the learning library (rl/) ------------------------------------------------------
 file(GLOB_RECURSE FDPI_RL_SOURCES CONFIGURE_DEPENDS rl/*.cpp)

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# make deps: install the Debian packages the build needs and unpack Box2D's Debian
-# source package (for the static libbox2d the fdpi binary links). Idempotent; prints
+# make deps: install the Debian packages the build needs and unpack the Debian source
+# packages of Box2D and libccd (Debian ships both only as shared libraries; the static
+# fdpi binary builds them from these sources). Idempotent; prints
 # nothing when everything is already present.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-PKGS="cmake g++ make pkgconf libeigen3-dev libbox2d-dev libode-dev doctest-dev libbenchmark-dev dpkg-dev file"
+PKGS="cmake g++ make pkgconf libeigen3-dev libbox2d-dev libode-dev libccd-dev doctest-dev libbenchmark-dev dpkg-dev file"
 BOX2D_DIR=.deps/box2d
 
 SUDO=""
@@ -32,31 +33,42 @@ if [ -n "$missing" ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq $missing >/dev/null
 fi
 
-# Box2D ships in Debian only as a shared library; the static fdpi binary is built
-# against Debian's own source package, unpacked here (never vendored in the repo).
-if [ ! -f "$BOX2D_DIR/include/box2d/box2d.h" ]; then
-  echo "deps: fetching Box2D's Debian source package"
-  src_list=/etc/apt/sources.list.d/fdpi-deb-src.sources
-  if ! grep -rqs '^Types:.*deb-src' /etc/apt/sources.list.d/ && ! grep -qs '^deb-src' /etc/apt/sources.list; then
-    $SUDO tee "$src_list" >/dev/null <<'SRC'
+# Box2D and libccd ship in Debian only as shared libraries (libode.a needs libccd's
+# MPR routines); the static fdpi binary builds both from Debian's own source packages,
+# unpacked here (never vendored in the repo).
+deb_src_ready=0
+fetch_source() {  # fetch_source <source package> <target dir> <file that proves it>
+  local pkg=$1 target=$2 marker=$3
+  [ -f "$target/$marker" ] && return 0
+  echo "deps: fetching $pkg's Debian source package"
+  if [ $deb_src_ready -eq 0 ]; then
+    src_list=/etc/apt/sources.list.d/fdpi-deb-src.sources
+    if ! grep -rqs '^Types:.*deb-src' /etc/apt/sources.list.d/ && ! grep -qs '^deb-src' /etc/apt/sources.list; then
+      $SUDO tee "$src_list" >/dev/null <<'SRC'
 Types: deb-src
 URIs: http://deb.debian.org/debian
 Suites: bookworm
 Components: main
 Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
 SRC
-    updated=0
+      updated=0
+    fi
+    apt_update
+    deb_src_ready=1
   fi
-  apt_update
+  local tmp dir
   tmp=$(mktemp -d)
-  (cd "$tmp" && apt-get source -qq box2d >/dev/null 2>&1)
-  dir=$(find "$tmp" -maxdepth 1 -type d -name 'box2d-*' | head -n 1)
-  if [ -z "$dir" ] || [ ! -f "$dir/include/box2d/box2d.h" ]; then
-    echo "deps: could not unpack Box2D's source package (apt-get source box2d)" >&2
+  (cd "$tmp" && apt-get source -qq "$pkg" >/dev/null 2>&1)
+  dir=$(find "$tmp" -maxdepth 1 -type d -name "$pkg-*" | head -n 1)
+  if [ -z "$dir" ] || [ ! -f "$dir/$marker" ]; then
+    echo "deps: could not unpack $pkg's source package (apt-get source $pkg)" >&2
     exit 1
   fi
   mkdir -p .deps
-  rm -rf "$BOX2D_DIR"
-  mv "$dir" "$BOX2D_DIR"
+  rm -rf "$target"
+  mv "$dir" "$target"
   rm -rf "$tmp"
-fi
+}
+
+fetch_source box2d "$BOX2D_DIR" include/box2d/box2d.h
+fetch_source libccd .deps/libccd src/mpr.c

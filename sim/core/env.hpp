@@ -26,6 +26,8 @@ struct StepResult {
   bool terminated = false;  // episode ended by the task (no bootstrap)
   bool truncated = false;   // episode ended by the time limit
   bool goal_met = false;    // a goal was reached on this step
+  bool sim_failed = false;  // the simulation blew up (non-finite state): terminated, and the
+                            // observation returned is the last finite one
 };
 
 // Thrown when an action holds NaN or inf; the env is left exactly as it was.

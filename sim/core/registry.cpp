@@ -7,6 +7,7 @@ namespace fdpi::sim {
 
 void register_nav_envs();  // sim/nav/register.cpp
 void register_toy_envs();  // sim/toy/pendulum.cpp
+void register_loco_envs();  // sim/loco/loco_env.cpp
 
 namespace {
 std::vector<RegistryEntry>& mutable_registry() {
@@ -17,6 +18,7 @@ std::vector<RegistryEntry>& mutable_registry() {
 void ensure_registered() {
   static const bool done = [] {
     register_nav_envs();
+    register_loco_envs();
     register_toy_envs();
     return true;
   }();
