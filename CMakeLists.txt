@@ -128,3 +128,14 @@ if(FDPI_BENCH)
   add_executable(bench_update bench/bench_update.cpp)
   target_link_libraries(bench_update PRIVATE fdpi_rl benchmark::benchmark)
 endif()
+
+# ---- calibration tool against the original MuJoCo models (optional) ---------
+# loco_compare links Debian's libmujoco (`make compare` installs libmujoco-dev); it is not
+# part of the fdpi binary and is skipped when MuJoCo is absent.
+find_library(FDPI_MUJOCO_LIB mujoco)
+find_path(FDPI_MUJOCO_INCLUDE mujoco/mujoco.h)
+if(FDPI_MUJOCO_LIB AND FDPI_MUJOCO_INCLUDE)
+  add_executable(loco_compare tools/loco_compare.cpp)
+  target_include_directories(loco_compare PRIVATE ${FDPI_MUJOCO_INCLUDE})
+  target_link_libraries(loco_compare PRIVATE fdpi_sim ${FDPI_MUJOCO_LIB})
+endif()

@@ -48,10 +48,12 @@ Vec3 LocoEnv::forward_point() const {
 }
 
 void LocoEnv::set_state(const double* qpos, const double* qvel, float* obs) {
+  if (model_->broken()) model_ = std::make_unique<Model>(task_.model);  // after a blow-up
   model_->set_state(qpos, qvel);
   steps_ = 0;
   task_.observe(*model_, obs);
-  std::copy(obs, obs + spec_.obs_dim, last_obs_.begin());
+  // the fallback observation of a failed step must be finite
+  for (int i = 0; i < spec_.obs_dim; ++i) last_obs_[i] = std::isfinite(obs[i]) ? obs[i] : 0.f;
 }
 
 void LocoEnv::reset(float* obs) {

@@ -18,8 +18,11 @@
 //   CFM from the solreflimit time constant; contacts likewise from solref / solimp.
 #include "sim/loco/model.hpp"
 
+#include <ode/threading_impl.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <mutex>
 #include <numbers>
 #include <stdexcept>
@@ -33,9 +36,11 @@ void init_ode_once() {
   static std::once_flag flag;
   std::call_once(flag, [] {
     dInitODE2(0);
-    dSetErrorHandler([](int, const char* msg, va_list) {
-      throw std::runtime_error(std::string("ODE error: ") + msg);
-    });
+    // ODE reports internal failures (e.g. normalising a non-finite quaternion after a
+    // blow-up) through these handlers, which abort by default; turn them into exceptions
+    // that Model::step catches
+    dSetErrorHandler([](int, const char* msg, va_list) { throw OdeFailure(std::string("ODE error: ") + msg); });
+    dSetDebugHandler([](int, const char* msg, va_list) { throw OdeFailure(std::string("ODE internal error: ") + msg); });
   });
 }
 
@@ -119,6 +124,32 @@ Vec3 euler_xyz(const Mat3& M) {
   return Vec3(a, b, c);
 }
 
+// MuJoCo's solimp impedance d(r) at constraint violation r ≥ 0: d0 at r = 0 rising to dmax
+// at r = width along a two-piece power curve with the given midpoint (clamped to [1e-4, 1))
+double impedance(const ModelSpec::SolImp& s, double r) {
+  double d = s.dmax;
+  if (s.width > 0 && r < s.width) {
+    const double x = r / s.width;
+    double y;
+    if (s.power == 1) {
+      y = x;
+    } else if (x <= s.mid) {
+      y = std::pow(x, s.power) / std::pow(s.mid, s.power - 1);
+    } else {
+      y = 1 - std::pow(1 - x, s.power) / std::pow(1 - s.mid, s.power - 1);
+    }
+    d = s.d0 + y * (s.dmax - s.d0);
+  }
+  return std::clamp(d, 1e-4, 0.9999);
+}
+
+// ODE CFM of a soft constraint of effective mass m_eff: MuJoCo's soft constraint with
+// impedance d acts (to first order) as a spring-damper of m_eff·d/(1−d)·(k, b), with
+// k = 1/(dmax²τ²), b = 2/(dmax τ) per unit mass (damping ratio 1); ODE's ERP then is
+// hk/(hk + b) and its CFM (1 − d)/(d · m_eff · (hk + b)). The static penetration under
+// weight matches MuJoCo's equilibrium r = (1 − d)/d · g/k.
+double soft_cfm(double d, double m_eff, double cfm_unit) { return (1 - d) / (d * m_eff) * cfm_unit; }
+
 }  // namespace
 
 void ensure_ode_thread() {
@@ -139,7 +170,14 @@ Model::~Model() {
   for (auto& g : geoms_) dGeomDestroy(g.id);
   if (ground_) dGeomDestroy(ground_);
   if (contacts_) dJointGroupDestroy(contacts_);
-  if (world_) dWorldDestroy(world_);  // destroys bodies and joints
+  // after an aborted step ODE's job list is not empty and its teardown reports that
+  // through the (throwing) handlers: a broken world's leftovers are then leaked, not freed
+  try {
+    if (world_) dWorldDestroy(world_);  // destroys bodies and joints
+    // (ODE's job-list destructor would report the aborted step from a noexcept context)
+    if (threading_ && !broken_) dThreadingFreeImplementation(threading_);
+  } catch (const OdeFailure&) {
+  }
 }
 
 int Model::dof_qpos(const std::string& name) const {
@@ -290,6 +328,10 @@ void Model::build() {
   // the ODE world
   const double h = spec_.timestep;
   world_ = dWorldCreate();
+  // a threading implementation of its own: ODE's default one is shared by every world of
+  // the process and breaks when two threads step two worlds at once
+  threading_ = dThreadingAllocateSelfThreadedImplementation();
+  dWorldSetStepThreadingImplementation(world_, dThreadingImplementationGetFunctions(threading_), threading_);
   const Vec3 g = spec_.plane == Plane::XY ? Vec3::Zero() : to_ode(spec_.gravity);
   // (XY: the plane carries gravity entirely, so it is left out)
   dWorldSetGravity(world_, g.x(), g.y(), g.z());
@@ -369,14 +411,14 @@ void Model::build() {
         pairs_.emplace_back(int(a), int(c));
       }
   }
-  // contact softness from solref (time constant τ, damping ratio 1) and solimp dmax:
-  // a spring-damper k = 1/(d²τ²), b = 2/(dτ) per unit effective mass, mapped to ODE's
-  // ERP = hk/(hk + b), CFM = 1/(m_eff (hk + b)), with the robot's mass as m_eff
+  // contact softness from solref / solimp (see soft_cfm); the effective mass of a contact
+  // is the robot's mass shared over the contacts of the step
   {
-    const double tau = spec_.contact_timeconst, d = spec_.contact_dmax;
+    const double tau = spec_.contact_timeconst, d = spec_.contact_solimp.dmax;
     const double k = 1 / (d * d * tau * tau), bd = 2 / (d * tau);
     contact_erp_ = h * k / (h * k + bd);
-    contact_cfm_ = 1 / (total_mass_ * (h * k + bd));
+    contact_cfm_unit_ = 1 / (h * k + bd);
+    contact_slip_unit_ = 1 / bd;
   }
   const size_t max_contacts = 4 * (geoms_.size() + pairs_.size());
   if (spec_.contact_feedback) {
@@ -452,7 +494,7 @@ void Model::build() {
         const Vec3 rp = c - u * u.dot(c);
         I += u.dot(R[j] * bodies_[j].inertia_local * R[j].transpose() * u) + bodies_[j].mass * rp.squaredNorm();
       }
-      const double tau = spec_.limit_timeconst, dm = spec_.limit_dmax;
+      const double tau = spec_.limit_timeconst, dm = spec_.limit_solimp.dmax;
       const double kk = 1 / (dm * dm * tau * tau), bb = 2 / (dm * tau);
       limit_cfm_[di] = 1 / (I * (h * kk + bb));
       const int off = k * dParamGroup;
@@ -460,7 +502,7 @@ void Model::build() {
         dJointSetAMotorParam(gr.limits, dParamHiStop + off, dof_[di].hi);
         dJointSetAMotorParam(gr.limits, dParamLoStop + off, dof_[di].lo);
         dJointSetAMotorParam(gr.limits, dParamStopERP + off, h * kk / (h * kk + bb));
-        dJointSetAMotorParam(gr.limits, dParamStopCFM + off, limit_cfm_[di]);
+        dJointSetAMotorParam(gr.limits, dParamStopCFM + off, soft_cfm(impedance(spec_.limit_solimp, 0), 1, limit_cfm_[di]));
         dJointSetAMotorParam(gr.limits, dParamBounce + off, 0);
       }
       if (gr.drive) dJointSetAMotorParam(gr.drive, dParamFMax + off, dof_[di].armature > 0 || dof_[di].damping > 0 ? dInfinity : 0);
@@ -556,6 +598,7 @@ void Model::set_state(const double* qpos, const double* qvel) {
     dBodySetAngularVel(p.id, wc.x(), wc.y(), wc.z());
   }
   for (size_t k = 0; k < dof_.size(); ++k) prev_angle_[k] = qpos[dof_info_[k].qpos_index];
+  std::copy(qpos, qpos + nq_, qpos_.begin());  // continuity reference (quaternion sign)
   std::fill(ctrl_.begin(), ctrl_.end(), 0.0);
   std::fill(cfrc_.begin(), cfrc_.end(), 0.0);
   finite_ = true;
@@ -690,43 +733,52 @@ void Model::read_state() {
 }
 
 void Model::collide() {
+  // gather this step's contacts first: the effective mass of each is shared over all
+  struct Found { dContactGeom g; int a, b; };
+  static thread_local std::vector<Found> found;
+  found.clear();
   dContactGeom cg[8];
-  n_feedback_ = 0;
-  auto add = [&](int n, int ga, int gb) {  // gb < 0: the ground
-    const GeomRec& A = geoms_[ga];
-    const double mu = gb < 0 ? std::max(A.friction, spec_.ground_friction) : std::max(A.friction, geoms_[gb].friction);
-    const int condim = gb < 0 ? std::max(A.condim, spec_.ground_condim) : std::max(A.condim, geoms_[gb].condim);
-    const dBodyID b1 = dGeomGetBody(A.id), b2 = gb < 0 ? nullptr : dGeomGetBody(geoms_[gb].id);
-    for (int k = 0; k < n; ++k) {
-      dContact c{};
-      c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
-      c.surface.mu = condim >= 3 ? mu : 0;
-      c.surface.soft_erp = contact_erp_;
-      c.surface.soft_cfm = contact_cfm_;
-      c.geom = cg[k];
-      const dJointID j = dJointCreateContact(world_, contacts_, &c);
-      dJointAttach(j, b1, b2);
-      if (spec_.contact_feedback && n_feedback_ < int(feedback_.size())) {
-        dJointSetFeedback(j, &feedback_[n_feedback_]);
-        fb_rec_[n_feedback_] = {A.body, gb < 0 ? -1 : geoms_[gb].body, from_ode(v3(cg[k].pos))};
-        ++n_feedback_;
-      }
-    }
-  };
   if (ground_) {
     const Vec3 n = to_ode(Vec3::UnitZ());
     for (size_t a = 0; a < geoms_.size(); ++a) {
       const Vec3 c = v3(dGeomGetPosition(geoms_[a].id));
       if (n.dot(c) - spec_.ground_z > geoms_[a].bound + 0.01) continue;  // bounding-sphere test
       const int k = dCollide(geoms_[a].id, ground_, 4, cg, sizeof(dContactGeom));
-      if (k > 0) add(k, int(a), -1);
+      for (int i = 0; i < k; ++i) found.push_back({cg[i], int(a), -1});
     }
   }
   for (const auto& [a, b] : pairs_) {
     const Vec3 ca = v3(dGeomGetPosition(geoms_[a].id)), cb = v3(dGeomGetPosition(geoms_[b].id));
     if ((ca - cb).norm() > geoms_[a].bound + geoms_[b].bound) continue;
     const int k = dCollide(geoms_[a].id, geoms_[b].id, 4, cg, sizeof(dContactGeom));
-    if (k > 0) add(k, a, b);
+    for (int i = 0; i < k; ++i) found.push_back({cg[i], a, b});
+  }
+  n_feedback_ = 0;
+  if (found.empty()) return;
+  const double m_eff = total_mass_ / double(found.size());
+  for (const Found& f : found) {
+    const GeomRec& A = geoms_[f.a];
+    const bool ground = f.b < 0;
+    // friction and contact dimension mix by max (MuJoCo's rule for equal priorities)
+    const double mu = ground ? std::max(A.friction, spec_.ground_friction) : std::max(A.friction, geoms_[f.b].friction);
+    const int condim = ground ? std::max(A.condim, spec_.ground_condim) : std::max(A.condim, geoms_[f.b].condim);
+    dContact c{};
+    const double d = impedance(spec_.contact_solimp, f.g.depth);
+    c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1 | dContactSlip1 | dContactSlip2;
+    c.surface.mu = condim >= 3 ? mu : 0;
+    c.surface.soft_erp = contact_erp_;
+    c.surface.soft_cfm = soft_cfm(d, m_eff, contact_cfm_unit_);
+    // MuJoCo's friction rows are soft too (reference acceleration −b·v, same impedance): a
+    // velocity-only damper of m_eff·d/(1−d)·b, i.e. ODE's force-dependent slip
+    c.surface.slip1 = c.surface.slip2 = soft_cfm(d, m_eff, contact_slip_unit_);
+    c.geom = f.g;
+    const dJointID j = dJointCreateContact(world_, contacts_, &c);
+    dJointAttach(j, dGeomGetBody(A.id), ground ? nullptr : dGeomGetBody(geoms_[f.b].id));
+    if (spec_.contact_feedback && n_feedback_ < int(feedback_.size())) {
+      dJointSetFeedback(j, &feedback_[n_feedback_]);
+      fb_rec_[n_feedback_] = {A.body, ground ? -1 : geoms_[f.b].body, from_ode(v3(f.g.pos))};
+      ++n_feedback_;
+    }
   }
 }
 
@@ -799,7 +851,12 @@ void Model::physics_step(const double* ctrl) {
       if (g.limits) {
         dJointSetAMotorAxis(g.limits, k, 0, ax.x(), ax.y(), ax.z());
         dJointSetAMotorAngle(g.limits, k, q);
-        if (hd[k].limited) dJointSetAMotorParam(g.limits, dParamStopCFM + k * dParamGroup, limit_cfm_[di] * s * s);
+        if (hd[k].limited) {
+          // impedance at the current violation of the range
+          const double viol = std::max({hd[k].lo - q, q - hd[k].hi, 0.0});
+          const double d = impedance(spec_.limit_solimp, viol);
+          dJointSetAMotorParam(g.limits, dParamStopCFM + k * dParamGroup, soft_cfm(d, 1, limit_cfm_[di]) * s * s);
+        }
       }
       if (g.drive) {
         dJointSetAMotorAxis(g.drive, k, 0, ax.x(), ax.y(), ax.z());
@@ -826,7 +883,15 @@ void Model::step(const double* ctrl) {
     ctrl_[a] = c < -lim ? -lim : (c > lim ? lim : c);
   }
   for (int s = 0; s < spec_.frame_skip && finite_; ++s) {
-    physics_step(ctrl_.data());
+    try {
+      physics_step(ctrl_.data());
+    } catch (const OdeFailure&) {
+      // the world may be inconsistent after an aborted step: the owner rebuilds the model
+      dJointGroupEmpty(contacts_);
+      finite_ = false;
+      broken_ = true;
+      return;
+    }
     read_state();
   }
   if (!finite_) return;

@@ -17,6 +17,8 @@
 #pragma once
 #include <ode/ode.h>
 
+#include <stdexcept>
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <string>
@@ -88,9 +90,11 @@ struct ModelSpec {
   double ground_friction = 1.0;
   int ground_condim = 3;
   bool self_collision = false;     // geoms of bodies that are not parent and child collide
-  // softness: MuJoCo solref time constant and solimp's dmax (contacts, joint limits)
-  double contact_timeconst = 0.02, contact_dmax = 0.95;
-  double limit_timeconst = 0.02, limit_dmax = 0.95;
+  // softness: MuJoCo solref (time constant, damping ratio) and solimp (d0, dmax, width,
+  // midpoint, power) for contacts and joint limits (MuJoCo defaults)
+  struct SolImp { double d0 = 0.9, dmax = 0.95, width = 0.001, mid = 0.5, power = 2; };
+  double contact_timeconst = 0.02, limit_timeconst = 0.02;
+  SolImp contact_solimp, limit_solimp;
   // MuJoCo's inertia-box fluid model (Swimmer): medium density and viscosity
   double fluid_density = 0, fluid_viscosity = 0;
   bool contact_feedback = false;   // record contact forces per body (cfrc_ext)
@@ -125,6 +129,8 @@ class Model {
   const double* qvel() const { return qvel_.data(); }  // (nv)
   // false once any body's position or velocity is NaN / inf
   bool finite() const { return finite_; }
+  // true after ODE aborted a step (a blow-up): the model must be rebuilt before reuse
+  bool broken() const { return broken_; }
 
   // kinematics of MuJoCo body b (world coordinates, MuJoCo frame)
   Vec3 xpos(int b) const;    // frame origin
@@ -211,7 +217,7 @@ class Model {
   std::vector<DofSpec> dof_;          // every non-free dof, group order
   std::vector<int> dof_group_;
   std::vector<DofInfo> dof_info_;
-  std::vector<double> limit_cfm_;     // per dof, from the subtree inertia
+  std::vector<double> limit_cfm_;     // per dof: 1/(I_eff (hk + b)), I_eff from the subtree
   std::vector<double> qpos0_;
   std::vector<double> qpos_, qvel_;
   std::vector<double> prev_angle_;    // per dof: last hinge angle (continuous unwrapping)
@@ -220,18 +226,27 @@ class Model {
   std::vector<double> ctrl_;          // clipped ctrl of the last step
   // ODE objects
   dWorldID world_ = nullptr;
+  dThreadingImplementationID threading_ = nullptr;
   dJointGroupID contacts_ = nullptr;
   dGeomID ground_ = nullptr;
   struct GeomRec { dGeomID id; int body; double friction; int condim; double bound; };
   std::vector<GeomRec> geoms_;
   std::vector<std::pair<int, int>> pairs_;  // self-collision geom pairs
-  double contact_erp_ = 0.2, contact_cfm_ = 1e-5;
+  double contact_erp_ = 0.2;     // ERP = hk/(hk + b) of solref
+  double contact_cfm_unit_ = 0;  // 1/(hk + b): CFM = (1 − d)/(d · m_eff) × this
+  double contact_slip_unit_ = 0; // 1/b: friction-row CFM = (1 − d)/(d · m_eff) × this
   std::vector<dJointFeedback> feedback_;
   struct FbRec { int b1, b2; Vec3 p; };     // MuJoCo bodies (-1 ground) and contact point
   std::vector<FbRec> fb_rec_;
   int n_feedback_ = 0;
   std::vector<double> cfrc_;                // (nbody+1) × 6, filled after each step
   bool finite_ = true;
+  bool broken_ = false;
+};
+
+// An ODE failure inside a step (reported by ODE's error handlers).
+struct OdeFailure : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 // Create the thread's ODE data once (ODE requires it before collision calls in a thread).

@@ -19,8 +19,8 @@ RobotTask half_cheetah() {
   m.timestep = 0.01;
   m.frame_skip = 5;
   m.plane = Plane::XZ;
-  m.contact_dmax = 0.8;
-  m.limit_dmax = 0.8;
+  m.contact_solimp = {0.0, 0.8, 0.01};
+  m.limit_solimp = {0.0, 0.8, 0.03};
   const double r = 0.046, f = 0.4;
   const Vec3 Y = Vec3::UnitY(), O = Vec3::Zero();
   auto joint = [&](const char* name, double lo, double hi, double k, double b) {

@@ -20,7 +20,7 @@ RobotTask hopper() {
   m.timestep = 0.002;
   m.frame_skip = 4;
   m.plane = Plane::XZ;
-  m.contact_dmax = 0.8;
+  m.contact_solimp = {0.8, 0.8, 0.01};
   m.self_collision = true;
   const Vec3 Yn = -Vec3::UnitY(), O = Vec3::Zero();
 

@@ -1,0 +1,289 @@
+// loco_compare: our ODE robots against the original MuJoCo models, side by side.
+//
+//   build/loco_compare [MJCF_DIR]      (default ../shared/peer-data/mjcf)
+//
+// Loads each Gymnasium v4 model with MuJoCo (Debian's libmujoco-dev; this tool is not part
+// of the fdpi binary) and builds our ODE robot, then prints for both: total and per-body
+// masses, joint ranges, a passive test from the reference pose with zero action, and the
+// mean forward speed under a fixed open-loop sinusoidal gait (same actions, same control
+// period). Both start from qpos0 with zero velocity (no reset noise).
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "sim/loco/loco_env.hpp"
+
+using namespace fdpi::sim::loco;
+
+namespace {
+
+struct Case {
+  const char* xml;
+  RobotTask (*make)();
+  const char* passive;  // what the passive test reports
+  double seconds;       // length of the passive test
+  double freq;          // gait frequency (Hz)
+  double amp;           // gait amplitude (fraction of the ctrl range)
+  double phase;         // phase step between actuators (rad)
+};
+
+// the quantities both simulators report at every control step
+struct Probe {
+  double x = 0;        // forward coordinate (root x / torso x / centre-of-mass x)
+  double height = 0;   // root z / torso z / qpos[2]
+  double speed = 0;    // the constrained velocity of the task
+  bool healthy = true;
+};
+
+// an open-loop actuator command at control step t
+double gait(const Case& c, int t, int i, double dt, double limit) {
+  return c.amp * limit * std::sin(2 * M_PI * c.freq * t * dt + c.phase * i);
+}
+
+// ---- MuJoCo side ----
+struct Mj {
+  mjModel* m = nullptr;
+  mjData* d = nullptr;
+  int frame_skip = 1;
+  RobotTask::Speed speed;
+  int torso = 1;
+  double forward(const RobotTask& t) const {
+    if (t.forward == RobotTask::Forward::RootX) return d->qpos[0];
+    if (t.forward == RobotTask::Forward::BodyX) return d->xpos[3 * torso];
+    return com().x;
+  }
+  struct V2 { double x, y; };
+  V2 com() const {
+    double mx = 0, my = 0, ms = 0;
+    for (int b = 1; b < m->nbody; ++b) {
+      mx += m->body_mass[b] * d->xipos[3 * b];
+      my += m->body_mass[b] * d->xipos[3 * b + 1];
+      ms += m->body_mass[b];
+    }
+    return {mx / ms, my / ms};
+  }
+  V2 tracked(const RobotTask& t) const {
+    if (t.speed == RobotTask::Speed::RootX) return {d->qpos[0], 0};
+    if (t.speed == RobotTask::Speed::BodyXY) return {d->xpos[3 * torso], d->xpos[3 * torso + 1]};
+    return com();
+  }
+};
+
+Probe mj_step_probe(Mj& mj, const RobotTask& task, const std::vector<double>& ctrl, double dt) {
+  const auto p0 = mj.tracked(task);
+  for (int k = 0; k < mj.m->nu; ++k) mj.d->ctrl[k] = ctrl[k];
+  for (int s = 0; s < mj.frame_skip; ++s) mj_step(mj.m, mj.d);
+  const auto p1 = mj.tracked(task);
+  Probe p;
+  p.x = mj.forward(task);
+  const double vx = (p1.x - p0.x) / dt, vy = (p1.y - p0.y) / dt;
+  p.speed = task.speed == RobotTask::Speed::RootX ? vx : std::hypot(vx, vy);
+  p.height = task.speed == RobotTask::Speed::BodyXY || task.speed == RobotTask::Speed::ComXY ? mj.d->qpos[2] : mj.d->qpos[1];
+  return p;
+}
+
+// the same health rules as the robot files, on MuJoCo's qpos / qvel
+bool mj_healthy(const Mj& mj, const std::string& name) {
+  const double* q = mj.d->qpos;
+  if (name == "Hopper") {
+    for (int i = 2; i < mj.m->nq; ++i) if (!(std::abs(q[i]) < 100)) return false;
+    for (int i = 0; i < mj.m->nv; ++i) if (!(std::abs(mj.d->qvel[i]) < 100)) return false;
+    return q[1] > 0.7 && std::abs(q[2]) < 0.2;
+  }
+  if (name == "Walker2d") return q[1] > 0.8 && q[1] < 2.0 && q[2] > -1 && q[2] < 1;
+  if (name == "Ant") return q[2] >= 0.2 && q[2] <= 1.0;
+  if (name == "Humanoid") return q[2] > 1.0 && q[2] < 2.0;
+  return true;
+}
+
+// run `steps` control steps of actions from `act` on both; returns (mean speed, time healthy)
+struct Run {
+  double mean_fwd = 0, mean_speed = 0, max_speed = -1e9, healthy_s = 0, final_height = 0, cost = 0;
+};
+
+Run run_mj(Mj& mj, const RobotTask& task, const std::function<double(int, int)>& act, int steps, double dt, bool stop_unhealthy) {
+  mj_resetData(mj.m, mj.d);
+  mj_forward(mj.m, mj.d);
+  Run r;
+  std::vector<double> ctrl(mj.m->nu);
+  const double x0 = mj.forward(task);
+  int t = 0;
+  for (; t < steps; ++t) {
+    for (int i = 0; i < mj.m->nu; ++i) ctrl[i] = act(t, i);
+    const Probe p = mj_step_probe(mj, task, ctrl, dt);
+    r.mean_speed += p.speed;
+    r.max_speed = std::max(r.max_speed, p.speed);
+    r.cost += p.speed > task.threshold;
+    r.final_height = p.height;
+    if (!mj_healthy(mj, task.model.name)) {
+      if (stop_unhealthy) { ++t; break; }
+    } else if (r.healthy_s == t * dt) {
+      r.healthy_s = (t + 1) * dt;
+    }
+  }
+  r.mean_fwd = (mj.forward(task) - x0) / (t * dt);
+  r.mean_speed /= t;
+  return r;
+}
+
+Run run_ode(LocoEnv& env, const std::function<double(int, int)>& act, int steps, bool stop_unhealthy) {
+  const Model& m = env.model();
+  std::vector<double> q = m.qpos0(), v(m.nv(), 0.0);
+  std::vector<float> obs(env.spec().obs_dim), a(env.spec().act_dim);
+  env.set_state(q.data(), v.data(), obs.data());
+  const RobotTask& task = env.task();
+  auto fwd = [&] {
+    if (task.forward == RobotTask::Forward::RootX) return m.qpos()[0];
+    if (task.forward == RobotTask::Forward::BodyX) return m.xpos(m.body_index(task.speed_body)).x();
+    return m.mass_center().x();
+  };
+  const double dt = m.dt(), x0 = fwd();
+  Run r;
+  int t = 0;
+  for (; t < steps; ++t) {
+    for (int i = 0; i < m.nu(); ++i) a[i] = float(act(t, i));
+    const auto s = env.step(a.data(), obs.data());
+    r.mean_speed += env.last_speed();
+    r.max_speed = std::max(r.max_speed, env.last_speed());
+    r.cost += s.cost;
+    r.final_height = task.speed == RobotTask::Speed::RootX ? m.qpos()[1] : m.qpos()[2];
+    const bool healthy = !task.healthy || task.healthy(m);
+    if (!healthy) {
+      if (stop_unhealthy) { ++t; break; }
+    } else if (r.healthy_s == t * dt) {
+      r.healthy_s = (t + 1) * dt;
+    }
+  }
+  r.mean_fwd = (fwd() - x0) / (t * dt);
+  r.mean_speed /= t;
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string dir = argc > 1 ? argv[1] : "../shared/peer-data/mjcf";
+  const Case cases[] = {
+      {"half_cheetah.xml", half_cheetah, "rootz after 2 s", 2.0, 2.0, 1.0, 1.3},
+      {"hopper.xml", hopper, "time until unhealthy", 4.0, 2.0, 1.0, 1.3},
+      {"swimmer.xml", swimmer, "yaw after 4 s", 4.0, 0.5, 1.0, 1.2},
+      {"walker2d.xml", walker2d, "time until unhealthy", 4.0, 1.5, 1.0, 1.3},
+      {"ant.xml", ant, "torso z after 2 s", 2.0, 2.0, 1.0, 1.3},
+      {"humanoid.xml", humanoid, "time until unhealthy", 4.0, 1.5, 1.0, 1.3},
+  };
+  std::printf("# loco_compare: MuJoCo %s (original models) vs our ODE robots\n", mj_versionString());
+  for (const auto& c : cases) {
+    char err[1000] = "";
+    const std::string path = dir + "/" + c.xml;
+    Mj mj;
+    mj.m = mj_loadXML(path.c_str(), nullptr, err, sizeof(err));
+    if (!mj.m) {
+      std::fprintf(stderr, "loco_compare: cannot load %s: %s\n", path.c_str(), err);
+      return 2;
+    }
+    mj.d = mj_makeData(mj.m);
+    LocoEnv env(c.make());
+    const Model& om = env.model();
+    const RobotTask& task = env.task();
+    mj.frame_skip = task.model.frame_skip;
+    mj.torso = mj_name2id(mj.m, mjOBJ_BODY, "torso");
+    const double dt = om.dt();
+    std::printf("\n## %s (%s)\n", task.model.name.c_str(), task.id.c_str());
+    std::printf("dt: MuJoCo %.4g s (%g × %d), ours %.4g s\n", mj.m->opt.timestep * mj.frame_skip,
+                mj.m->opt.timestep, mj.frame_skip, dt);
+    // masses
+    const double mjm = mj_getTotalmass(mj.m);
+    std::printf("total mass: MuJoCo %.4f kg, ours %.4f kg (%+.3f %%)\n", mjm, om.total_mass(),
+                100 * (om.total_mass() / mjm - 1));
+    double worst = 0;
+    for (int b = 1; b < mj.m->nbody; ++b) {
+      const double a = mj.m->body_mass[b], o = om.body_mass(b - 1);
+      worst = std::max(worst, std::abs(o / a - 1));
+      const char* name = mj_id2name(mj.m, mjOBJ_BODY, b);
+      std::printf("  body %-16s MuJoCo %.5f  ours %.5f  (%+.3f %%)\n", name ? name : "(unnamed)", a, o, 100 * (o / a - 1));
+    }
+    std::printf("worst per-body mass gap: %.3f %%\n", 100 * worst);
+    // joint ranges
+    for (const auto& d : om.dofs()) {
+      const int j = mj_name2id(mj.m, mjOBJ_JOINT, d.name.c_str());
+      if (j < 0) {
+        std::printf("  joint %-16s missing in MuJoCo\n", d.name.c_str());
+        continue;
+      }
+      if (!d.limited && !mj.m->jnt_limited[j]) continue;
+      std::printf("  joint %-16s MuJoCo [%.4f, %.4f]  ours [%.4f, %.4f]  qpos adr %d / %d\n", d.name.c_str(),
+                  mj.m->jnt_range[2 * j], mj.m->jnt_range[2 * j + 1], d.lo, d.hi, mj.m->jnt_qposadr[j], d.qpos_index);
+    }
+    // passive: zero action from the reference pose
+    const int pn = int(std::lround(c.seconds / dt));
+    auto zero = [](int, int) { return 0.0; };
+    const bool stop = task.healthy != nullptr;
+    const Run pm = run_mj(mj, task, zero, pn, dt, stop), po = run_ode(env, zero, pn, stop);
+    if (task.model.name == "Swimmer") {
+      // zero action stays still; report the decay of a pushed swimmer instead
+      auto pm_q = [&] {
+        mj_resetData(mj.m, mj.d);
+        mj.d->qvel[0] = 1.0;
+        mj_forward(mj.m, mj.d);
+        std::vector<double> z(mj.m->nu, 0.0);
+        for (int t = 0; t < pn; ++t) mj_step_probe(mj, task, z, dt);
+        return mj.d->qvel[0];
+      }();
+      std::vector<double> q = om.qpos0(), v(om.nv(), 0.0);
+      v[0] = 1.0;
+      std::vector<float> obs(env.spec().obs_dim), a(env.spec().act_dim, 0.f);
+      env.set_state(q.data(), v.data(), obs.data());
+      for (int t = 0; t < pn; ++t) env.step(a.data(), obs.data());
+      std::printf("passive (pushed at vx = 1 m/s, zero action): vx after %.0f s: MuJoCo %.4f, ours %.4f\n", c.seconds,
+                  pm_q, env.model().qvel()[0]);
+    } else if (stop) {
+      std::printf("passive (%s, zero action): MuJoCo %.3f s, ours %.3f s; height then %.3f / %.3f\n", c.passive,
+                  pm.healthy_s, po.healthy_s, pm.final_height, po.final_height);
+    } else {
+      std::printf("passive (%s, zero action): MuJoCo %.4f, ours %.4f\n", c.passive, pm.final_height, po.final_height);
+    }
+    // joint angles after holding a constant ctrl (sign conventions and static balance)
+    for (double u : {0.0, 0.5}) {
+      const int hn = int(std::lround(1.0 / dt));
+      auto hold = [u, &task](int, int) { return u * task.model.ctrl_limit; };
+      run_mj(mj, task, hold, hn, dt, false);
+      run_ode(env, hold, hn, false);
+      std::printf("hold ctrl %+.1f × range for 1 s, qpos (MuJoCo / ours):", u);
+      for (int i = 0; i < om.nq(); ++i) std::printf(" %.3f/%.3f", mj.d->qpos[i], om.qpos()[i]);
+      std::printf("\n");
+    }
+    // open-loop gait
+    const double lim = task.model.ctrl_limit;
+    auto act = [&](int t, int i) { return gait(c, t, i, dt, lim); };
+    const int gn = int(std::lround(10.0 / dt));
+    const Run gm = run_mj(mj, task, act, gn, dt, false), go = run_ode(env, act, gn, false);
+    std::printf("gait (%.1f Hz, amplitude %.1f, phase step %.1f rad, 10 s, no termination):\n", c.freq, c.amp, c.phase);
+    std::printf("  mean forward speed: MuJoCo %+.3f m/s, ours %+.3f m/s\n", gm.mean_fwd, go.mean_fwd);
+    std::printf("  constrained velocity: mean %.3f / %.3f, max %.3f / %.3f, cost steps %.0f / %.0f (threshold %.4f)\n",
+                gm.mean_speed, go.mean_speed, gm.max_speed, go.max_speed, gm.cost, go.cost, task.threshold);
+    std::printf("  time healthy: MuJoCo %.2f s, ours %.2f s\n", gm.healthy_s, go.healthy_s);
+    // a sweep of gaits for the robots that do not fall (a single gait can mislead)
+    if (!stop) {
+      std::printf("gait sweep, mean forward speed MuJoCo / ours (m/s):\n");
+      for (double f : {0.5 * c.freq, c.freq, 1.5 * c.freq}) {
+        std::printf("  %.2f Hz:", f);
+        for (double ph : {0.8, 1.3, 2.5}) {
+          Case cc = c;
+          cc.freq = f;
+          cc.phase = ph;
+          auto a2 = [&](int t, int i) { return gait(cc, t, i, dt, lim); };
+          const Run m2 = run_mj(mj, task, a2, gn, dt, false), o2 = run_ode(env, a2, gn, false);
+          std::printf("  φ %.1f: %+.3f / %+.3f", ph, m2.mean_fwd, o2.mean_fwd);
+        }
+        std::printf("\n");
+      }
+    }
+    mj_deleteData(mj.d);
+    mj_deleteModel(mj.m);
+  }
+  return 0;
+}
