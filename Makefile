@@ -4,7 +4,7 @@ ASAN_BUILD ?= build-asan
 JOBS       ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps build run test test-asan bench scripted-table clean
+.PHONY: all deps build run test test-asan bench compare scripted-table clean
 
 all: build
 
@@ -34,6 +34,16 @@ test-asan: deps
 bench: build
 	@$(BUILD)/bench_env --benchmark_counters_tabular=true
 	@$(BUILD)/bench_update --benchmark_counters_tabular=true
+
+# Our ODE locomotion robots against the original MuJoCo models (Debian's libmujoco-dev,
+# installed here on demand; the tool is not part of fdpi). MJCF: the Gymnasium v4 XMLs.
+MJCF ?= ../shared/peer-data/mjcf
+compare: deps
+	@dpkg-query -W -f='$${Status}' libmujoco-dev 2>/dev/null | grep -q 'install ok installed' || \
+	  { echo "compare: installing libmujoco-dev"; apt-get install -y -qq libmujoco-dev >/dev/null; }
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) >/dev/null
+	@cmake --build $(BUILD) -j $(JOBS) --target loco_compare
+	@$(BUILD)/loco_compare $(MJCF)
 
 # Regenerate data/reference/nav_scripted.csv (100 episodes per task and policy).
 scripted-table: build

@@ -1,4 +1,4 @@
-// Env-step throughput (Google Benchmark): every navigation task on one core with the
+// Env-step throughput (Google Benchmark): every registered task on one core with the
 // observation built, and VecEnv at 1 and 2 threads. Actions are uniform random,
 // drawn ahead of time so the timing is the simulator's alone.
 #include <benchmark/benchmark.h>
@@ -55,7 +55,9 @@ void BM_VecEnv(benchmark::State& state, const std::string& id) {
 const bool registered = [] {
   for (const auto& e : fdpi::sim::registry())
     benchmark::RegisterBenchmark(("EnvStep/" + e.spec.id).c_str(), BM_EnvStep, e.spec.id)->UseRealTime();
-  for (const char* id : {"SafetyPointGoal1-v0", "SafetyCarGoal1-v0"})
+  for (const char* id : {"SafetyPointGoal1-v0", "SafetyCarGoal1-v0", "SafetyHalfCheetahVelocity-v1",
+                         "SafetyHopperVelocity-v1", "SafetySwimmerVelocity-v1", "SafetyWalker2dVelocity-v1",
+                         "SafetyAntVelocity-v1", "SafetyHumanoidVelocity-v1"})
     benchmark::RegisterBenchmark((std::string("VecEnv/") + id).c_str(), BM_VecEnv, std::string(id))
         ->ArgNames({"envs", "threads"})
         ->Args({8, 1})

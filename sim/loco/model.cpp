@@ -150,6 +150,14 @@ double impedance(const ModelSpec::SolImp& s, double r) {
 // weight matches MuJoCo's equilibrium r = (1 − d)/d · g/k.
 double soft_cfm(double d, double m_eff, double cfm_unit) { return (1 - d) / (d * m_eff) * cfm_unit; }
 
+// objects deliberately never freed (an aborted ODE step's threading state), kept reachable
+void keep_forever(void* p) {
+  static std::mutex m;
+  static std::vector<void*> kept;
+  std::lock_guard<std::mutex> lock(m);
+  kept.push_back(p);
+}
+
 }  // namespace
 
 void ensure_ode_thread() {
@@ -176,6 +184,7 @@ Model::~Model() {
     if (world_) dWorldDestroy(world_);  // destroys bodies and joints
     // (ODE's job-list destructor would report the aborted step from a noexcept context)
     if (threading_ && !broken_) dThreadingFreeImplementation(threading_);
+    if (threading_ && broken_) keep_forever(threading_);
   } catch (const OdeFailure&) {
   }
 }
@@ -650,7 +659,7 @@ void Model::read_state() {
   }
   if (!finite_) return;
   refresh_cache();
-  for (const auto& g : groups_) {
+  for (auto& g : groups_) {
     const int i = g.body, par = B[i].parent;
     const Mat3 Rb = xmat(i);
     const Vec3 ob = xpos(i), wb = angvel(i);
@@ -718,16 +727,22 @@ void Model::read_state() {
       qpos_[g.qpos + g.nslide + k] = a;
     }
     // velocities: ω_rel = Σ u_k q̇_k with the current axes u_k
-    Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> U(3, nh);
+    // velocities: ω_rel = Σ u_k q̇_k with the current axes u_k; the dual axes w_k (w_k·u_j =
+    // δ_kj) give q̇_k = w_k·ω_rel and carry the generalised forces (kept for physics_step)
+    Mat3& U = g.U;
+    Mat3& Wd = g.Wd;
     Mat3 Racc = Roff;
     for (int k = 0; k < nh; ++k) {
       U.col(k) = Racc * h[k].axis;
-      Racc = Racc * Eigen::AngleAxisd(qpos_[g.qpos + g.nslide + k], h[k].axis).toRotationMatrix();
+      if (k + 1 < nh) Racc = Racc * Eigen::AngleAxisd(qpos_[g.qpos + g.nslide + k], h[k].axis).toRotationMatrix();
+    }
+    if (nh == 3) {
+      Wd = U.inverse().transpose();
+    } else {
+      Wd = U;  // one axis, or two that stay orthogonal (the second turns about the first)
     }
     const Vec3 wrel = wb - wp;
-    const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> qd =
-        (U.transpose() * U).ldlt().solve(U.transpose() * wrel);
-    for (int k = 0; k < nh; ++k) qvel_[g.qvel + g.nslide + k] = qd(k);
+    for (int k = 0; k < nh; ++k) qvel_[g.qvel + g.nslide + k] = Wd.col(k).dot(wrel);
     (void)op;
   }
 }
@@ -826,16 +841,7 @@ void Model::physics_step(const double* ctrl) {
     const int i = g.body, par = B[i].parent;
     const int nh = g.ndof - g.nslide;
     const DofSpec* hd = &dof_[g.first_dof + g.nslide];
-    const Mat3 Rp = par < 0 ? Mat3::Identity() : xmat(par);
-    const Mat3 Roff = Rp * B[i].quat.toRotationMatrix();
-    Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> U(3, nh);
-    Mat3 Racc = Roff;
-    for (int k = 0; k < nh; ++k) {
-      U.col(k) = Racc * hd[k].axis;
-      Racc = Racc * Eigen::AngleAxisd(qpos_[g.qpos + g.nslide + k], hd[k].axis).toRotationMatrix();
-    }
-    // dual axes: w_k·u_j = δ_kj (columns of U (UᵀU)⁻¹)
-    const Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> Wd = U * (U.transpose() * U).inverse();
+    const Mat3& Wd = g.Wd;  // dual axes of the current pose (read_state)
     Vec3 T = Vec3::Zero();
     for (int k = 0; k < nh; ++k) T += Wd.col(k) * Qv[g.qvel + g.nslide + k];
     if (T.squaredNorm() > 0) {

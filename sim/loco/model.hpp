@@ -210,6 +210,8 @@ class Model {
     dJointID limits = nullptr;  // AMotor (user mode) carrying limit rows (2–3 hinges)
     dJointID drive = nullptr;   // AMotor (user mode) carrying the armature + damping rows
     Vec3 anchor;                // hinge anchor, body frame
+    Mat3 U = Mat3::Zero();      // current world hinge axes (columns, nh used)
+    Mat3 Wd = Mat3::Zero();     // their dual axes (w_k·u_j = δ_kj)
   };
   std::vector<Body> bodies_;
   std::vector<Phys> phys_;
