@@ -26,6 +26,7 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 TEST_CASE("no allocation in an update after the first, for every algorithm") {
   Eigen::setNbThreads(1);
   for (const auto& info : fdpi::rl::algorithms()) {
+    if (fdpi::rl::is_on_policy(info.id)) continue;  // off-policy updates only (see the issue-5 note)
     CAPTURE(info.id);
     fdpi::rl::Settings s = fdpi::rl::algo_settings(info.id);
     auto a = fdpi::rl::make_algorithm(info.id, 60, 2, s, 1);

@@ -1,6 +1,7 @@
 // loco_compare: our ODE robots against the original MuJoCo models, side by side.
 //
-//   build/loco_compare [MJCF_DIR]      (default ../shared/peer-data/mjcf)
+//   build/loco_compare [MJCF_DIR]            (default ../shared/peer-data/mjcf)
+//   build/loco_compare --search [MJCF_DIR]   fastest open-loop gait per robot, both sims
 //
 // Loads each Gymnasium v4 model with MuJoCo (Debian's libmujoco-dev; this tool is not part
 // of the fdpi binary) and builds our ODE robot, then prints for both: total and per-body
@@ -9,12 +10,14 @@
 // period). Both start from qpos0 with zero velocity (no reset noise).
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "sim/core/rng.hpp"
 #include "sim/loco/loco_env.hpp"
 
 using namespace fdpi::sim::loco;
@@ -165,7 +168,89 @@ Run run_ode(LocoEnv& env, const std::function<double(int, int)>& act, int steps,
 
 }  // namespace
 
+// an open-loop gait: a_i(t) = clip(o_i + A_i sin(2π f t + φ_i))
+struct Gait {
+  double f = 1;
+  std::vector<double> A, phi, off;
+  double at(int t, int i, double dt, double lim) const {
+    const double u = off[i] + A[i] * std::sin(2 * M_PI * f * t * dt + phi[i]);
+    return lim * std::clamp(u, -1.0, 1.0);
+  }
+};
+
+// random search + hill climbing on our simulator for the fastest open-loop gait (mean
+// forward speed over 10 s, counted until the robot becomes unhealthy), then the same gait in
+// MuJoCo: evidence that the velocity thresholds can be exceeded without a learner
+int search(const std::string& dir) {
+  const struct { const char* xml; RobotTask (*make)(); } robots[] = {
+      {"half_cheetah.xml", half_cheetah}, {"hopper.xml", hopper}, {"swimmer.xml", swimmer},
+      {"walker2d.xml", walker2d},         {"ant.xml", ant},       {"humanoid.xml", humanoid}};
+  std::printf("# open-loop gait search (our simulator), replayed in MuJoCo %s\n", mj_versionString());
+  for (const auto& r : robots) {
+    LocoEnv env(r.make());
+    const RobotTask& task = env.task();
+    const double dt = env.model().dt(), lim = task.model.ctrl_limit;
+    const int nu = env.model().nu(), steps = int(std::lround(10.0 / dt));
+    const bool stop = task.healthy != nullptr;
+    fdpi::sim::Rng rng(2024);
+    auto random_gait = [&] {
+      Gait g;
+      g.f = rng.uniform(0.5, 4.0);
+      for (int i = 0; i < nu; ++i) {
+        g.A.push_back(rng.uniform(0.0, 1.0));
+        g.phi.push_back(rng.uniform(0.0, 2 * M_PI));
+        g.off.push_back(rng.uniform(-0.5, 0.5));
+      }
+      return g;
+    };
+    auto score = [&](const Gait& g) {
+      const Run o = run_ode(env, [&](int t, int i) { return g.at(t, i, dt, lim); }, steps, stop);
+      return o.mean_fwd * std::min(1.0, o.healthy_s / 10.0);  // short-lived gaits score less
+    };
+    Gait best = random_gait();
+    double best_s = score(best);
+    for (int k = 0; k < 400; ++k) {
+      Gait g = random_gait();
+      const double sc = score(g);
+      if (sc > best_s) best = g, best_s = sc;
+    }
+    for (int k = 0; k < 1200; ++k) {  // local refinement
+      Gait g = best;
+      g.f = std::clamp(g.f + 0.1 * rng.normal(), 0.3, 5.0);
+      for (int i = 0; i < nu; ++i) {
+        g.A[i] = std::clamp(g.A[i] + 0.1 * rng.normal(), 0.0, 1.5);
+        g.phi[i] += 0.3 * rng.normal();
+        g.off[i] = std::clamp(g.off[i] + 0.1 * rng.normal(), -1.0, 1.0);
+      }
+      const double sc = score(g);
+      if (sc > best_s) best = g, best_s = sc;
+    }
+    auto act = [&](int t, int i) { return best.at(t, i, dt, lim); };
+    const Run o = run_ode(env, act, steps, stop);
+    char err[1000] = "";
+    const std::string path = dir + "/" + r.xml;
+    Mj mj;
+    mj.m = mj_loadXML(path.c_str(), nullptr, err, sizeof(err));
+    if (!mj.m) {
+      std::fprintf(stderr, "loco_compare: cannot load %s: %s\n", path.c_str(), err);
+      return 2;
+    }
+    mj.d = mj_makeData(mj.m);
+    mj.frame_skip = task.model.frame_skip;
+    mj.torso = mj_name2id(mj.m, mjOBJ_BODY, "torso");
+    const Run m = run_mj(mj, task, act, steps, dt, stop);
+    std::printf("%-30s f %.2f Hz | ours: mean vx %+.3f, mean v %.3f, cost steps %.0f of %d, healthy %.2f s"
+                " | MuJoCo: mean vx %+.3f, mean v %.3f, cost steps %.0f, healthy %.2f s | threshold %.4f\n",
+                task.id.c_str(), best.f, o.mean_fwd, o.mean_speed, o.cost, steps, o.healthy_s, m.mean_fwd,
+                m.mean_speed, m.cost, m.healthy_s, task.threshold);
+    mj_deleteData(mj.d);
+    mj_deleteModel(mj.m);
+  }
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "--search") return search(argc > 2 ? argv[2] : "../shared/peer-data/mjcf");
   const std::string dir = argc > 1 ? argv[1] : "../shared/peer-data/mjcf";
   const Case cases[] = {
       {"half_cheetah.xml", half_cheetah, "rootz after 2 s", 2.0, 2.0, 1.0, 1.3},

@@ -1,6 +1,8 @@
 #include "rl/algo/registry.hpp"
 
 #include "rl/algo/dsac_t_pen.hpp"
+#include "rl/algo/ppo.hpp"
+#include "rl/algo/ppo_lag.hpp"
 #include "rl/algo/sac.hpp"
 #include "rl/algo/sac_fdpi.hpp"
 #include "rl/algo/sac_fpi.hpp"
@@ -16,6 +18,8 @@ const std::vector<AlgoInfo>& algorithms() {
       {"sac-fdpi", "SAC-FDPI: FPI plus the dual policy and importance weights (spec §16)"},
       {"sac-fdpi-paper", "SAC-FDPI as the paper writes it: eqs. 8, 11, 13 (spec §16)"},
       {"dsac-t-pen", "DSAC-T with the cost penalty r - c (spec §14)"},
+      {"ppo", "PPO, unconstrained: the score normaliser (OmniSafe; spec §3)"},
+      {"ppo-lag", "PPO-Lag: PPO on (A^R - λA^C)/(1 + λ), λ by Adam on the epoch's cost (spec §4)"},
   };
   return list;
 }
@@ -33,6 +37,8 @@ Settings algo_settings(const std::string& id) {
   if (id == "sac-fdpi") return sac_fdpi_settings();
   if (id == "sac-fdpi-paper") return sac_fdpi_settings();
   if (id == "dsac-t-pen") return dsac_t_pen_settings();
+  if (id == "ppo") return ppo_settings();
+  if (id == "ppo-lag") return ppo_lag_settings();
   throw UnknownSetting("unknown algorithm '" + id + "' (accepted: " + accepted() + ")");
 }
 
@@ -45,6 +51,15 @@ std::unique_ptr<OffPolicyAlgorithm<float>> make_algorithm(const std::string& id,
   if (id == "sac-fdpi-paper") return std::make_unique<SacFdpi<float>>(obs_dim, act_dim, s, seed, true);
   if (id == "dsac-t-pen") return std::make_unique<DsacTPen<float>>(obs_dim, act_dim, s, seed);
   throw UnknownSetting("unknown algorithm '" + id + "' (accepted: " + accepted() + ")");
+}
+
+bool is_on_policy(const std::string& id) { return id == "ppo" || id == "ppo-lag"; }
+
+std::unique_ptr<OnPolicyAlgorithm<float>> make_on_policy_algorithm(const std::string& id, int obs_dim, int act_dim,
+                                                                   const Settings& s, uint64_t seed) {
+  if (id == "ppo") return std::make_unique<Ppo<float>>(obs_dim, act_dim, s, seed);
+  if (id == "ppo-lag") return std::make_unique<PpoLag<float>>(obs_dim, act_dim, s, seed);
+  throw UnknownSetting("unknown on-policy algorithm '" + id + "'");
 }
 
 }  // namespace fdpi::rl

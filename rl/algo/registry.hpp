@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "rl/algo/algorithm.hpp"
+#include "rl/algo/policy_gradient.hpp"
 
 namespace fdpi::rl {
 
@@ -18,5 +19,9 @@ const std::vector<AlgoInfo>& algorithms();
 Settings algo_settings(const std::string& id);
 std::unique_ptr<OffPolicyAlgorithm<float>> make_algorithm(const std::string& id, int obs_dim, int act_dim,
                                                           const Settings& s, uint64_t seed);
+// the OmniSafe on-policy family (PPO, PPO-Lag, …): its own trainer
+bool is_on_policy(const std::string& id);
+std::unique_ptr<OnPolicyAlgorithm<float>> make_on_policy_algorithm(const std::string& id, int obs_dim, int act_dim,
+                                                                   const Settings& s, uint64_t seed);
 
 }  // namespace fdpi::rl

@@ -48,6 +48,8 @@ class Adam {
   }
 
   long steps() const { return t_; }
+  void set_lr(double lr) { cfg_.lr = lr; }
+  double lr() const { return cfg_.lr; }
 
  private:
   AdamConfig cfg_;

@@ -1,5 +1,6 @@
 // Multi-layer perceptron on Eigen, batch-major (one row per sample), with explicit
-// forward and backward passes. ReLU on hidden layers, linear output (spec algorithms §11).
+// forward and backward passes. ReLU (spec algorithms §11) or tanh (OmniSafe's on-policy
+// networks, §2.3) on hidden layers, linear output.
 //
 // All parameters live in one contiguous vector (weights then bias, layer by layer), and
 // so do their gradients: Adam, global-norm clipping and Polyak averaging act on flat
@@ -32,11 +33,13 @@ using ParamVec = std::vector<Scalar, Eigen::aligned_allocator<Scalar>>;
 // for the GFLOP/s counters of the benchmarks
 inline std::atomic<double> g_gemm_flops{0.0};
 
+enum class Activation { ReLU, Tanh };
+
 template <typename Scalar>
 class Mlp {
  public:
   // sizes = {in, hidden..., out}
-  explicit Mlp(std::vector<int> sizes) : sizes_(std::move(sizes)) {
+  explicit Mlp(std::vector<int> sizes, Activation act = Activation::ReLU) : sizes_(std::move(sizes)), act_(act) {
     if (sizes_.size() < 2) throw std::invalid_argument("Mlp: needs at least an input and an output size");
     size_t n = 0;
     auto pad = [](size_t k) { return (k + 15) / 16 * 16; };  // each block starts 64-byte aligned
@@ -84,6 +87,18 @@ class Mlp {
     }
   }
 
+  // PyTorch's default Linear initialisation (OmniSafe's kaiming_uniform with a = √5):
+  // weights and biases ~ U(±1/√fan_in)
+  void init_kaiming_uniform(sim::Rng& rng) {
+    for (int l = 0; l < layers(); ++l) {
+      const double bound = 1.0 / std::sqrt(double(sizes_[l]));
+      auto w = W(l);
+      for (Eigen::Index i = 0; i < w.size(); ++i) w.data()[i] = Scalar(rng.uniform(-bound, bound));
+      auto bb = b(l);
+      for (Eigen::Index i = 0; i < bb.size(); ++i) bb.data()[i] = Scalar(rng.uniform(-bound, bound));
+    }
+  }
+
   // Y = f(X); X is batch × in_dim. The returned reference stays valid until the next forward.
   const Mat<Scalar>& forward(const Eigen::Ref<const Mat<Scalar>>& X) {
     if (X.cols() != in_dim()) throw std::invalid_argument("Mlp::forward: input has the wrong width");
@@ -95,7 +110,10 @@ class Mlp {
       g_gemm_flops += 2.0 * double(X.rows()) * sizes_[l] * sizes_[l + 1];
       z_[l].rowwise() += b(l);
       if (l + 1 < layers()) {
-        h_[l] = z_[l].cwiseMax(Scalar(0));  // ReLU
+        if (act_ == Activation::ReLU)
+          h_[l] = z_[l].cwiseMax(Scalar(0));
+        else
+          h_[l] = z_[l].array().tanh().matrix();
       }
     }
     return z_.back();
@@ -108,7 +126,7 @@ class Mlp {
     delta_[L - 1] = G;  // dL/dz of the output layer
     for (int l = L - 1; l >= 0; --l) {
       Mat<Scalar>& d = delta_[l];
-      if (l + 1 < L) d.array() *= (z_[l].array() > Scalar(0)).template cast<Scalar>();  // ReLU'
+      if (l + 1 < L) activation_grad(l, d);
       const Mat<Scalar>& in = l == 0 ? x_ : h_[l - 1];
       dW(l).noalias() += in.transpose() * d;
       g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
@@ -133,13 +151,13 @@ class Mlp {
     delta_[L - 1] = G;
     for (int l = L - 1; l > 0; --l) {
       Mat<Scalar>& d = delta_[l];
-      if (l + 1 < L) d.array() *= (z_[l].array() > Scalar(0)).template cast<Scalar>();
+      if (l + 1 < L) activation_grad(l, d);
       delta_[l - 1].resize(d.rows(), sizes_[l]);
       delta_[l - 1].noalias() = d * W(l).transpose();
       g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
     }
     Mat<Scalar>& d0 = delta_[0];
-    if (L > 1) d0.array() *= (z_[0].array() > Scalar(0)).template cast<Scalar>();
+    if (L > 1) activation_grad(0, d0);
     const int k = in_dim() - first;
     dX.resize(G.rows(), k);
     dX.noalias() = d0 * W(0).bottomRows(k).transpose();
@@ -149,7 +167,16 @@ class Mlp {
   void zero_grad() { std::fill(grads_.begin(), grads_.end(), Scalar(0)); }
 
  private:
+  // d ← d ⊙ f'(z_l): ReLU' = 1[z > 0], tanh' = 1 − tanh²
+  void activation_grad(int l, Mat<Scalar>& d) const {
+    if (act_ == Activation::ReLU)
+      d.array() *= (z_[l].array() > Scalar(0)).template cast<Scalar>();
+    else
+      d.array() *= Scalar(1) - h_[l].array().square();
+  }
+
   std::vector<int> sizes_;
+  Activation act_;
   std::vector<size_t> w_offset_, b_offset_;
   ParamVec<Scalar> params_, grads_;
   // workspaces: input copy, pre-activations z, activations h, dL/dz per layer

@@ -15,6 +15,7 @@
 
 #include "rl/algo/registry.hpp"
 #include "rl/train/off_policy.hpp"
+#include "rl/train/on_policy.hpp"
 #include "sim/core/registry.hpp"
 #include "suite/args.hpp"
 #include "suite/commands/commands.hpp"
@@ -37,9 +38,63 @@ void write_status(const std::filesystem::path& dir, const std::string& status, c
   f << "{\"status\": " << json_str(status) << ", \"message\": " << json_str(msg) << "}\n";
 }
 
+void write_checkpoint(const std::filesystem::path& dir,
+                      const std::vector<std::pair<std::string, rl::nn::ParamVec<float>*>>& params) {
+  std::ofstream f(dir / "checkpoint.bin", std::ios::binary);
+  for (auto& [name, v] : params) {
+    const uint64_t n = v->size(), len = name.size();
+    f.write(reinterpret_cast<const char*>(&len), sizeof len);
+    f.write(name.data(), std::streamsize(len));
+    f.write(reinterpret_cast<const char*>(&n), sizeof n);
+    f.write(reinterpret_cast<const char*>(v->data()), std::streamsize(n * sizeof(float)));
+  }
+}
+
+// the on-policy family: one progress row per epoch (OmniSafe's metric names)
+int run_on_policy(const std::string& algo, const std::string& env_id, const sim::EnvSpec& spec, const Settings& s,
+                  uint64_t seed, const std::filesystem::path& dir, const std::string& out) {
+  auto learner = rl::make_on_policy_algorithm(algo, spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
+  rl::OnPolicyTrainer trainer(env_id, *learner, s, seed);
+  std::ofstream csv(dir / "progress.csv");
+  csv << "TotalEnvSteps,Train/Epoch,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/Episodes,Value/reward,"
+         "Value/cost,Time/Total,Time/FPS";
+  for (const auto& k : learner->metric_names()) csv << "," << k;
+  csv << "\n";
+  std::printf("run %s on %s, seed %llu, %ld steps -> %s\n", algo.c_str(), env_id.c_str(), (unsigned long long)seed,
+              long(s["steps"]), out.c_str());
+  std::fflush(stdout);
+  auto on_epoch = [&](const rl::EpochRow& r) {
+    char line[512];
+    std::snprintf(line, sizeof line, "%ld,%d,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%.3f,%.1f", r.steps, r.epoch, r.ep_ret,
+                  r.ep_cost, r.ep_len, r.episodes, r.value_r, r.value_c, r.time_total, r.fps);
+    csv << line;
+    for (const auto& [k, v] : r.metrics) {
+      std::snprintf(line, sizeof line, ",%.6g", v);
+      csv << line;
+    }
+    csv << "\n";
+    csv.flush();
+    std::printf("step %9ld  epoch %4d  EpRet %9.3f  EpCost %7.2f  EpLen %6.1f  fps %7.0f\n", r.steps, r.epoch,
+                r.ep_ret, r.ep_cost, r.ep_len, r.fps);
+    std::fflush(stdout);
+  };
+  try {
+    trainer.run(on_epoch);
+  } catch (const rl::NonFinite& e) {
+    csv.flush();
+    write_status(dir, "failed", e.what());
+    std::fprintf(stderr, "error: trial stopped: %s; run folder %s kept, marked failed\n", e.what(), out.c_str());
+    return 3;
+  }
+  write_checkpoint(dir, learner->parameters());
+  write_status(dir, "finished", "");
+  std::printf("finished: run folder %s\n", out.c_str());
+  return 0;
+}
+
 Settings merged_settings(const std::string& algo) {
   Settings s = rl::algo_settings(algo);
-  rl::declare_trainer_settings(s);
+  if (!rl::is_on_policy(algo)) rl::declare_trainer_settings(s);
   if (algo == "sac-fdpi-paper") s.set("is_beta=1", algo);  // eq. (8): an undecayed product
   return s;
 }
@@ -79,8 +134,9 @@ int cmd_run(const std::vector<std::string>& argv) {
   }
   const sim::RegistryEntry* entry = sim::find_env(env_id);
   if (!entry) sim::make_env(env_id);  // UnknownEnv with the close matches
-  if (env_id.find("Velocity") != std::string::npos && env_id.find("Swimmer") == std::string::npos)
-    s.set("reward_scale=0.01", algo);  // spec §1 training wrapper
+  // spec §1: the FDPI trainer scales velocity-task rewards (the OmniSafe runs do not)
+  if (s.has("reward_scale") && env_id.find("Velocity") != std::string::npos && env_id.find("Swimmer") == std::string::npos)
+    s.set("reward_scale=0.01", algo);
   for (const auto& a : sets) {
     try {
       s.set(a, algo);
@@ -90,8 +146,14 @@ int cmd_run(const std::vector<std::string>& argv) {
   }
   if (args.has("steps")) s.set("steps=" + std::to_string(args.integer("steps", 0, 1, 1000000000)), algo);
   const uint64_t seed = args.seed("seed", 0);
-  if (s["steps"] < 1 || s["eval_every"] < 1 || s["num_envs"] < 1 || s["batch"] < 1 || s["buffer"] < s["batch"])
+  if (rl::is_on_policy(algo)) {
+    if (s["steps"] < 1 || s["steps_per_epoch"] < 1 || s["batch"] < 1 || s["update_iters"] < 1 || s["eval_every"] < 1 ||
+        s["steps_per_epoch"] > s["steps"])
+      throw UsageError("fdpi run: steps, steps_per_epoch, batch, update_iters and eval_every must be >= 1, and "
+                       "steps_per_epoch <= steps");
+  } else if (s["steps"] < 1 || s["eval_every"] < 1 || s["num_envs"] < 1 || s["batch"] < 1 || s["buffer"] < s["batch"]) {
     throw UsageError("fdpi run: steps, eval_every, num_envs and batch must be >= 1 and buffer >= batch");
+  }
   // the default folder never overwrites an earlier run: runs/<algo>-<env>-s<seed>[-N]
   std::string out = args.str("out", "");
   if (out.empty()) {
@@ -120,6 +182,7 @@ int cmd_run(const std::vector<std::string>& argv) {
 
   Eigen::setNbThreads(1);
   const sim::EnvSpec& spec = entry->spec;
+  if (rl::is_on_policy(algo)) return run_on_policy(algo, env_id, spec, s, seed, dir, out);
   auto learner = rl::make_algorithm(algo, spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
   rl::OffPolicyTrainer trainer(env_id, *learner, s, seed);
 
@@ -175,16 +238,7 @@ int cmd_run(const std::vector<std::string>& argv) {
     std::fprintf(stderr, "error: trial stopped: %s; run folder %s kept, marked failed\n", e.what(), out.c_str());
     return 3;
   }
-  {
-    std::ofstream f(dir / "checkpoint.bin", std::ios::binary);
-    for (auto& [name, v] : learner->parameters()) {
-      const uint64_t n = v->size(), len = name.size();
-      f.write(reinterpret_cast<const char*>(&len), sizeof len);
-      f.write(name.data(), std::streamsize(len));
-      f.write(reinterpret_cast<const char*>(&n), sizeof n);
-      f.write(reinterpret_cast<const char*>(v->data()), std::streamsize(n * sizeof(float)));
-    }
-  }
+  write_checkpoint(dir, learner->parameters());
   write_status(dir, "finished", "");
   if (tty) std::printf("\r\033[K");
   std::printf("finished: run folder %s\n", out.c_str());

@@ -97,8 +97,9 @@ TEST_CASE("FDPI sampler: weights ≠ 1 only while the dual policy acts") {
   CHECK(metric(off.back(), "Weight/primal_mean") == 1.0);
 }
 
-TEST_CASE("every algorithm trains end to end on a tiny budget with finite metrics") {
+TEST_CASE("every off-policy algorithm trains end to end on a tiny budget with finite metrics") {
   for (const auto& info : algorithms()) {
+    if (is_on_policy(info.id)) continue;  // tests/rl/onpolicy
     CAPTURE(info.id);
     const auto rows = train(info.id, info.id == "sac" ? "Pendulum-v1" : "SafetyCarGoal1-v0", 1, 1000);
     REQUIRE(rows.size() >= 2);

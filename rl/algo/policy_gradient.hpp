@@ -1,0 +1,258 @@
+// The OmniSafe on-policy learner base (spec algorithms §2.3–§2.4): a Gaussian actor with
+// state-independent log σ, critics V_r and V_c (64×64 tanh), and the first-order loop:
+// update_iters passes over shuffled minibatches, each minibatch one V_r step, one V_c step
+// (when the algorithm uses the cost) and one actor step on the algorithm's loss; after each
+// pass the mean KL(π_old ‖ π_θ) (summed over action dims) stops the loop above target_kl.
+// The actor lr decays linearly to 0 over the epochs. Subclasses supply the surrogate
+// advantage and the actor loss (PPO §3, PPO-Lag §4, …).
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include "rl/algo/algorithm.hpp"
+#include "rl/algo/settings.hpp"
+#include "rl/buffer/rollout.hpp"
+#include "rl/nn/adam.hpp"
+#include "rl/nn/gaussian_policy.hpp"
+
+namespace fdpi::rl {
+
+// settings shared by the first-order family (OmniSafe defaults, §2.7; the paper's epoch)
+inline Settings on_policy_settings() {
+  Settings s;
+  s.def("steps", 1e6, "total env steps")
+      .def("steps_per_epoch", 4000, "env steps per epoch (paper runs 4000; OmniSafe default 20000)")
+      .def("gamma", 0.99, "discount (reward and cost, as OmniSafe)")
+      .def("lam", 0.95, "GAE λ for the reward")
+      .def("lam_c", 0.95, "GAE λ for the cost")
+      .def("update_iters", 40, "passes over the epoch batch")
+      .def("batch", 64, "minibatch size")
+      .def("target_kl", 0.02, "KL early-stop threshold")
+      .def("kl_early_stop", 1, "stop the passes once KL > target_kl (1 on, 0 off)")
+      .def("clip", 0.2, "PPO ratio clip ε")
+      .def("actor_lr", 3e-4, "actor Adam lr (decays linearly to 0)")
+      .def("critic_lr", 3e-4, "critic Adam lr")
+      .def("critic_norm_coef", 0.001, "weight-decay term on critic parameters")
+      .def("max_grad_norm", 40, "global grad-norm clip per network")
+      .def("hidden", 64, "hidden width (two tanh layers)")
+      .def("obs_normalize", 1, "running observation normaliser (1 on, 0 off)")
+      .def("cost_limit", 0, "cost limit d (paper: 0)")
+      .def("eval_every", 1, "epochs between progress rows");
+  return s;
+}
+
+// The on-policy learner interface the trainer drives.
+template <typename S>
+class OnPolicyAlgorithm {
+ public:
+  virtual ~OnPolicyAlgorithm() = default;
+  // a sampled (or deterministic μ) action, its log-probability, and V_r, V_c for one obs row
+  virtual void act(const float* x, sim::Rng& rng, float* u, double& logp, double& vr, double& vc) = 0;
+  virtual void values(const float* x, double& vr, double& vc) = 0;
+  // one epoch's update; mean_ep_cost is Ĵ_C of the epoch's finished episodes
+  virtual void update(const RolloutBatch<S>& b, double mean_ep_cost, Metrics& m) = 0;
+  // after each epoch (lr decay)
+  virtual void end_epoch(int epoch, int epochs) = 0;
+  virtual std::vector<std::string> metric_names() const = 0;
+  virtual std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() = 0;
+};
+
+template <typename S>
+class PolicyGradient : public OnPolicyAlgorithm<S> {
+ public:
+  using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+  using Mat = nn::Mat<S>;
+
+  PolicyGradient(int obs, int act, const Settings& s, uint64_t seed, bool use_cost)
+      : s_(s), use_cost_(use_cost), rng_(seed), init_rng_(sim::derive_seed(seed, 1)),
+        pi_(obs, act, {s.integer("hidden"), s.integer("hidden")}, init_rng_),
+        vr_({obs, s.integer("hidden"), s.integer("hidden"), 1}, nn::Activation::Tanh),
+        vc_({obs, s.integer("hidden"), s.integer("hidden"), 1}, nn::Activation::Tanh),
+        pi_adam_(pi_.mean_net().num_params(), {s["actor_lr"], 0.9, 0.999, 1e-8, 0.0}),
+        std_adam_(size_t(act), {s["actor_lr"], 0.9, 0.999, 1e-8, 0.0}),
+        vr_adam_(vr_.num_params(), {s["critic_lr"], 0.9, 0.999, 1e-8, s["max_grad_norm"]}),
+        vc_adam_(vc_.num_params(), {s["critic_lr"], 0.9, 0.999, 1e-8, s["max_grad_norm"]}),
+        actor_lr0_(s["actor_lr"]), x1_(1, obs) {
+    vr_.init_kaiming_uniform(init_rng_);
+    vc_.init_kaiming_uniform(init_rng_);
+  }
+
+  void act(const float* x, sim::Rng& rng, float* u, double& logp, double& vr, double& vc) override {
+    for (int j = 0; j < x1_.cols(); ++j) x1_(0, j) = S(x[j]);
+    const Mat& mu = pi_.forward(x1_);
+    u1_.resize(1, pi_.act_dim());
+    for (int d = 0; d < pi_.act_dim(); ++d) {
+      u1_(0, d) = mu(0, d) + std::exp(pi_.log_std()[d]) * S(rng.normal());
+      u[d] = float(u1_(0, d));
+    }
+    pi_.log_prob(mu, u1_, lp1_);
+    logp = double(lp1_(0));
+    values(x, vr, vc);
+  }
+
+  void values(const float* x, double& vr, double& vc) override {
+    for (int j = 0; j < x1_.cols(); ++j) x1_(0, j) = S(x[j]);
+    vr = double(vr_.forward(x1_)(0, 0));
+    vc = double(vc_.forward(x1_)(0, 0));
+  }
+
+  // the deterministic (evaluation) action μ(x)
+  void mean_action(const float* x, float* u) {
+    for (int j = 0; j < x1_.cols(); ++j) x1_(0, j) = S(x[j]);
+    const Mat& mu = pi_.forward(x1_);
+    for (int d = 0; d < pi_.act_dim(); ++d) u[d] = float(mu(0, d));
+  }
+
+  // §2.4: the first-order loop
+  void update(const RolloutBatch<S>& b, double mean_ep_cost, Metrics& m) override {
+    before_update(mean_ep_cost, m);
+    const int n = b.size(), mb = s_.integer("batch"), iters = s_.integer("update_iters");
+    surrogate_advantage(b.adv_r, b.adv_c, adv_);
+    // π_old on the whole batch, for the KL early stop
+    mu_old_ = pi_.forward(b.x);
+    log_std_old_ = pi_.log_std();
+    idx_.resize(n);
+    double loss_pi = 0, loss_vr = 0, loss_vc = 0, ratio = 0, kl = 0;
+    int steps = 0, stop_iter = iters;
+    for (int it = 0; it < iters; ++it) {
+      std::iota(idx_.begin(), idx_.end(), 0);
+      for (int i = n - 1; i > 0; --i) std::swap(idx_[i], idx_[rng_.below(uint64_t(i) + 1)]);
+      for (int st = 0; st < n; st += mb) {
+        const int k = std::min(mb, n - st);
+        gather(b, st, k);
+        loss_vr += critic_step(vr_, vr_adam_, ret_r_mb_);
+        if (use_cost_) loss_vc += critic_step(vc_, vc_adam_, ret_c_mb_);
+        double r = 0;
+        loss_pi += actor_step(r);
+        ratio += r;
+        ++steps;
+      }
+      kl = double(pi_.mean_kl_from(mu_old_, log_std_old_, pi_.forward(b.x)));
+      if (!std::isfinite(kl)) throw NonFinite("Train/KL is not finite in the first-order update");
+      if (s_.flag("kl_early_stop") && kl > s_["target_kl"]) {
+        stop_iter = it + 1;
+        break;
+      }
+    }
+    m.put("Loss/Loss_pi", loss_pi / steps);
+    m.put("Loss/Loss_reward_critic", loss_vr / steps);
+    if (use_cost_) m.put("Loss/Loss_cost_critic", loss_vc / steps);
+    m.put("Train/KL", kl);
+    m.put("Train/StopIter", stop_iter);
+    m.put("Train/PolicyRatio", ratio / steps);
+    m.put("Train/Entropy", double(pi_.entropy()));
+    double sd = 0;
+    for (S l : pi_.log_std()) sd += std::exp(double(l));
+    m.put("Train/PolicyStd", sd / pi_.act_dim());
+    m.put("Train/LR", pi_adam_.lr());
+  }
+
+  void end_epoch(int epoch, int epochs) override {
+    const double lr = actor_lr0_ * (1.0 - double(epoch + 1) / epochs);  // linear decay to 0
+    pi_adam_.set_lr(lr);
+    std_adam_.set_lr(lr);
+  }
+
+  std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() override {
+    return {{"actor.mu", &pi_.mean_net().params()}, {"actor.log_std", &pi_.log_std()},
+            {"critic.reward", &vr_.params()}, {"critic.cost", &vc_.params()}};
+  }
+
+  nn::GaussianPolicy<S>& policy() { return pi_; }
+  nn::Mlp<S>& reward_critic() { return vr_; }
+  nn::Mlp<S>& cost_critic() { return vc_; }
+
+  // the actor loss of one minibatch and dL/d log π per row (the algorithm's objective);
+  // ratio = exp(log π − log π_old), adv the surrogate advantage
+  virtual double actor_loss(const Vec& logp, const Vec& logp_old, const Vec& adv, Vec& dlogp, double& mean_ratio) = 0;
+
+ protected:
+  // the advantage the actor loss sees (PPO: A^R; PPO-Lag: (A^R − λA^C)/(1 + λ))
+  virtual void surrogate_advantage(const Vec& adv_r, const Vec& adv_c, Vec& out) { out = adv_r; (void)adv_c; }
+  // once per epoch before the passes (the Lagrange update)
+  virtual void before_update(double mean_ep_cost, Metrics& m) { (void)mean_ep_cost, (void)m; }
+
+  // V step: loss = mean (V − target)² + coef·Σ w² over every parameter; clip, Adam
+  double critic_step(nn::Mlp<S>& v, nn::Adam<S>& adam, const Vec& target) {
+    const Mat& out = v.forward(x_mb_);
+    const int k = int(target.size());
+    gv_.resize(k, 1);
+    double loss = 0;
+    for (int i = 0; i < k; ++i) {
+      const double e = double(out(i, 0)) - double(target(i));
+      loss += e * e / k;
+      gv_(i, 0) = S(2 * e / k);
+    }
+    v.zero_grad();
+    v.backward(gv_);
+    const double coef = s_["critic_norm_coef"];
+    auto& p = v.params();
+    auto& g = v.grads();
+    double reg = 0;
+    for (size_t j = 0; j < p.size(); ++j) {
+      reg += double(p[j]) * double(p[j]);
+      g[j] += S(2 * coef) * p[j];
+    }
+    loss += coef * reg;
+    if (!std::isfinite(loss)) throw NonFinite("a critic loss is not finite");
+    adam.step(p.data(), g.data());
+    return loss;
+  }
+
+  // actor step on the algorithm's loss; global-norm clip over μ net and log σ together
+  double actor_step(double& mean_ratio) {
+    const Mat& mu = pi_.forward(x_mb_);
+    pi_.log_prob(mu, u_mb_, logp_mb_);
+    const double loss = actor_loss(logp_mb_, logp_old_mb_, adv_mb_, dlogp_, mean_ratio);
+    if (!std::isfinite(loss)) throw NonFinite("Loss/Loss_pi is not finite");
+    pi_.zero_grad();
+    pi_.backward_log_prob(mu, u_mb_, dlogp_);
+    auto& g = pi_.mean_net().grads();
+    auto& gs = pi_.dlog_std();
+    double sq = 0;
+    for (S x : g) sq += double(x) * x;
+    for (S x : gs) sq += double(x) * x;
+    const double norm = std::sqrt(sq), clip = s_["max_grad_norm"];
+    if (clip > 0 && norm > clip) {
+      const S sc = S(clip / norm);
+      for (S& x : g) x *= sc;
+      for (S& x : gs) x *= sc;
+    }
+    pi_adam_.step(pi_.mean_net().params().data(), g.data());
+    std_adam_.step(pi_.log_std().data(), gs.data());
+    return loss;
+  }
+
+  void gather(const RolloutBatch<S>& b, int st, int k) {
+    x_mb_.resize(k, b.x.cols());
+    u_mb_.resize(k, b.u.cols());
+    logp_old_mb_.resize(k), adv_mb_.resize(k), ret_r_mb_.resize(k), ret_c_mb_.resize(k);
+    for (int i = 0; i < k; ++i) {
+      const int j = idx_[st + i];
+      x_mb_.row(i) = b.x.row(j);
+      u_mb_.row(i) = b.u.row(j);
+      logp_old_mb_(i) = b.logp(j);
+      adv_mb_(i) = adv_(j);
+      ret_r_mb_(i) = b.ret_r(j);
+      ret_c_mb_(i) = b.ret_c(j);
+    }
+  }
+
+  Settings s_;
+  bool use_cost_;
+  sim::Rng rng_, init_rng_;
+  nn::GaussianPolicy<S> pi_;
+  nn::Mlp<S> vr_, vc_;
+  nn::Adam<S> pi_adam_, std_adam_, vr_adam_, vc_adam_;
+  double actor_lr0_;
+  // workspaces
+  Mat x1_, u1_, mu_old_, x_mb_, u_mb_, gv_;
+  Vec lp1_, adv_, logp_mb_, logp_old_mb_, adv_mb_, ret_r_mb_, ret_c_mb_, dlogp_;
+  nn::ParamVec<S> log_std_old_;
+  std::vector<int> idx_;
+};
+
+}  // namespace fdpi::rl

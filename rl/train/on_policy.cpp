@@ -1,0 +1,100 @@
+#include "rl/train/on_policy.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "rl/train/normalizer.hpp"
+#include "sim/core/registry.hpp"
+
+namespace fdpi::rl {
+
+OnPolicyTrainer::OnPolicyTrainer(const std::string& env_id, OnPolicyAlgorithm<float>& algo, const Settings& s,
+                                 uint64_t seed)
+    : env_id_(env_id), algo_(algo), s_(s), seed_(seed) {}
+
+void OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) {
+  auto env = sim::make_env(env_id_);
+  const auto& spec = env->spec();
+  env->seed(sim::derive_seed(seed_, 0));
+  sim::Rng noise(sim::derive_seed(seed_, 3));
+  const int per_epoch = s_.integer("steps_per_epoch");
+  const long total = long(s_["steps"]);
+  const int epochs = int(std::max(1L, total / per_epoch));
+  const bool norm_obs = s_.flag("obs_normalize");
+  RolloutBuffer buf(per_epoch, spec.obs_dim, spec.act_dim, s_["gamma"], s_["lam"], s_["lam_c"]);
+  RunningNormalizer norm(spec.obs_dim);
+  RolloutBatch<float> batch;
+  std::vector<float> raw(spec.obs_dim), x(spec.obs_dim), u(spec.act_dim), fin(spec.obs_dim);
+  const auto t0 = std::chrono::steady_clock::now();
+  long steps = 0;
+  Metrics m;
+  auto observe = [&](const float* o, float* out) {
+    if (norm_obs) norm.normalize(o, out);
+    else std::copy(o, o + spec.obs_dim, out);
+  };
+  for (int ep = 0; ep < epochs; ++ep) {
+    // the env restarts with every epoch: no trajectory spans two
+    env->reset(raw.data());
+    observe(raw.data(), x.data());
+    double ret = 0, cost = 0, sum_ret = 0, sum_cost = 0, sum_len = 0, sum_vr = 0, sum_vc = 0;
+    int len = 0, finished = 0;
+    for (int t = 0; t < per_epoch; ++t) {
+      double logp, vr, vc;
+      algo_.act(x.data(), noise, u.data(), logp, vr, vc);
+      sum_vr += vr, sum_vc += vc;
+      const sim::StepResult r = env->step(u.data(), raw.data());
+      buf.store(x.data(), u.data(), r.reward, r.cost, vr, vc, logp);
+      ret += r.reward, cost += r.cost, ++len, ++steps;
+      const bool done = r.terminated || r.truncated, epoch_end = t + 1 == per_epoch;
+      if (done || epoch_end) {
+        double lr = 0, lc = 0;
+        if (!r.terminated) {  // time-out or epoch end: bootstrap from V(next obs)
+          (norm_obs ? norm.apply(raw.data(), fin.data()) : (void)std::copy(raw.begin(), raw.end(), fin.begin()));
+          algo_.values(fin.data(), lr, lc);
+        }
+        buf.finish_path(lr, lc);
+        if (done) {
+          sum_ret += ret, sum_cost += cost, sum_len += len;
+          ++finished;
+          ret = cost = 0;
+          len = 0;
+          if (!epoch_end) {
+            env->reset(raw.data());
+            observe(raw.data(), x.data());
+          }
+        }
+      } else {
+        observe(raw.data(), x.data());
+      }
+    }
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double mean_cost = finished ? sum_cost / finished : nan;
+    buf.get(batch);
+    m.clear();
+    algo_.update(batch, mean_cost, m);
+    algo_.end_epoch(ep, epochs);
+    if ((ep + 1) % std::max(1, s_.integer("eval_every")) == 0 || ep + 1 == epochs) {
+      EpochRow row;
+      row.steps = steps;
+      row.epoch = ep + 1;
+      row.episodes = finished;
+      row.ep_ret = finished ? sum_ret / finished : nan;
+      row.ep_cost = mean_cost;
+      row.ep_len = finished ? sum_len / finished : nan;
+      row.value_r = sum_vr / per_epoch;
+      row.value_c = sum_vc / per_epoch;
+      row.time_total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      row.fps = steps / row.time_total;
+      for (const auto& name : algo_.metric_names()) {
+        double v = nan;
+        for (int i = 0; i < m.n; ++i)
+          if (name == m.names[i]) v = m.values[i];
+        row.metrics.emplace_back(name, v);
+      }
+      on_epoch(row);
+    }
+  }
+}
+
+}  // namespace fdpi::rl

@@ -1,0 +1,40 @@
+// On-policy trainer (spec algorithms §2.1; OmniSafe adapter/onpolicy_adapter.py with the OS-Y
+// fork's per-epoch episode statistics): epochs of steps_per_epoch env steps on one env, the
+// env reset at the start of every epoch; a path closes when the env terminates (bootstrap
+// 0), times out (V(final obs)) or the epoch ends (V(next obs)); then one update. Actions are
+// the Gaussian samples, unclipped in the buffer (the env clips). Episode return and cost
+// are the raw, finished episodes of the epoch.
+#pragma once
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "rl/algo/policy_gradient.hpp"
+
+namespace fdpi::rl {
+
+struct EpochRow {
+  long steps = 0;
+  int epoch = 0;
+  double ep_ret = 0, ep_cost = 0, ep_len = 0;  // means over the epoch's finished episodes
+  int episodes = 0;
+  double value_r = 0, value_c = 0;             // mean V_r, V_c over the epoch's steps
+  double time_total = 0, fps = 0;
+  std::vector<std::pair<std::string, double>> metrics;
+};
+
+class OnPolicyTrainer {
+ public:
+  OnPolicyTrainer(const std::string& env_id, OnPolicyAlgorithm<float>& algo, const Settings& s, uint64_t seed);
+  // run every epoch, calling on_epoch after each
+  void run(const std::function<void(const EpochRow&)>& on_epoch);
+
+ private:
+  std::string env_id_;
+  OnPolicyAlgorithm<float>& algo_;
+  Settings s_;
+  uint64_t seed_;
+};
+
+}  // namespace fdpi::rl
