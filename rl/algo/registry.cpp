@@ -1,5 +1,6 @@
 #include "rl/algo/registry.hpp"
 
+#include "rl/algo/cpo.hpp"
 #include "rl/algo/dsac_t_pen.hpp"
 #include "rl/algo/ppo.hpp"
 #include "rl/algo/ppo_lag.hpp"
@@ -20,6 +21,7 @@ const std::vector<AlgoInfo>& algorithms() {
       {"dsac-t-pen", "DSAC-T with the cost penalty r - c (spec §14)"},
       {"ppo", "PPO, unconstrained: the score normaliser (OmniSafe; spec §3)"},
       {"ppo-lag", "PPO-Lag: PPO on (A^R - λA^C)/(1 + λ), λ by Adam on the epoch's cost (spec §4)"},
+      {"cpo", "CPO: trust-region step with the linearised cost constraint, five cases (spec §5)"},
   };
   return list;
 }
@@ -39,6 +41,7 @@ Settings algo_settings(const std::string& id) {
   if (id == "dsac-t-pen") return dsac_t_pen_settings();
   if (id == "ppo") return ppo_settings();
   if (id == "ppo-lag") return ppo_lag_settings();
+  if (id == "cpo") return cpo_settings();
   throw UnknownSetting("unknown algorithm '" + id + "' (accepted: " + accepted() + ")");
 }
 
@@ -53,12 +56,13 @@ std::unique_ptr<OffPolicyAlgorithm<float>> make_algorithm(const std::string& id,
   throw UnknownSetting("unknown algorithm '" + id + "' (accepted: " + accepted() + ")");
 }
 
-bool is_on_policy(const std::string& id) { return id == "ppo" || id == "ppo-lag"; }
+bool is_on_policy(const std::string& id) { return id == "ppo" || id == "ppo-lag" || id == "cpo"; }
 
 std::unique_ptr<OnPolicyAlgorithm<float>> make_on_policy_algorithm(const std::string& id, int obs_dim, int act_dim,
                                                                    const Settings& s, uint64_t seed) {
   if (id == "ppo") return std::make_unique<Ppo<float>>(obs_dim, act_dim, s, seed);
   if (id == "ppo-lag") return std::make_unique<PpoLag<float>>(obs_dim, act_dim, s, seed);
+  if (id == "cpo") return std::make_unique<Cpo<float>>(obs_dim, act_dim, s, seed);
   throw UnknownSetting("unknown on-policy algorithm '" + id + "'");
 }
 

@@ -164,6 +164,27 @@ class Mlp {
     g_gemm_flops += 2.0 * double(G.rows()) * k * sizes_[1];
   }
 
+  // forward-mode derivative for the last forward's batch: out = (∂Y/∂θ)·dtheta, with the
+  // parameter tangent laid out as params() (Fisher-vector products of the TRPO family)
+  void jvp(const Scalar* dtheta, Mat<Scalar>& out) {
+    const int L = layers();
+    for (int l = 0; l < L; ++l) {
+      const Mat<Scalar>& in = l == 0 ? x_ : h_[l - 1];
+      Eigen::Map<const Mat<Scalar>> dW(dtheta + w_offset_[l], sizes_[l], sizes_[l + 1]);
+      Eigen::Map<const Eigen::Matrix<Scalar, 1, Eigen::Dynamic>> db(dtheta + b_offset_[l], sizes_[l + 1]);
+      jz_.resize(in.rows(), sizes_[l + 1]);
+      jz_.noalias() = in * dW;
+      if (l > 0) jz_.noalias() += jh_ * W(l);
+      jz_.rowwise() += db;
+      g_gemm_flops += 2.0 * double(in.rows()) * sizes_[l] * sizes_[l + 1] * (l > 0 ? 2 : 1);
+      if (l + 1 < L) {
+        jh_ = jz_;
+        activation_grad(l, jh_);  // dh = f'(z) ⊙ dz
+      }
+    }
+    out = jz_;
+  }
+
   void zero_grad() { std::fill(grads_.begin(), grads_.end(), Scalar(0)); }
 
  private:
@@ -182,6 +203,7 @@ class Mlp {
   // workspaces: input copy, pre-activations z, activations h, dL/dz per layer
   Mat<Scalar> x_;
   std::vector<Mat<Scalar>> z_, h_, delta_;
+  Mat<Scalar> jz_, jh_;  // jvp workspaces
 };
 
 }  // namespace fdpi::rl::nn
