@@ -1,9 +1,11 @@
 #include "rl/algo/registry.hpp"
 
 #include "rl/algo/cpo.hpp"
+#include "rl/algo/crpo.hpp"
 #include "rl/algo/dsac_t_pen.hpp"
 #include "rl/algo/ppo.hpp"
 #include "rl/algo/ppo_lag.hpp"
+#include "rl/algo/rcpo.hpp"
 #include "rl/algo/sac.hpp"
 #include "rl/algo/sac_fdpi.hpp"
 #include "rl/algo/sac_fpi.hpp"
@@ -22,6 +24,8 @@ const std::vector<AlgoInfo>& algorithms() {
       {"ppo", "PPO, unconstrained: the score normaliser (OmniSafe; spec §3)"},
       {"ppo-lag", "PPO-Lag: PPO on (A^R - λA^C)/(1 + λ), λ by Adam on the epoch's cost (spec §4)"},
       {"cpo", "CPO: trust-region step with the linearised cost constraint, five cases (spec §5)"},
+      {"rcpo", "RCPO (OmniSafe): Lagrange multiplier + one natural-gradient step (spec §6)"},
+      {"crpo", "CRPO: TRPO on A^R while the cost is within d + 2, else on -A^C (spec §10)"},
   };
   return list;
 }
@@ -42,6 +46,8 @@ Settings algo_settings(const std::string& id) {
   if (id == "ppo") return ppo_settings();
   if (id == "ppo-lag") return ppo_lag_settings();
   if (id == "cpo") return cpo_settings();
+  if (id == "rcpo") return rcpo_settings();
+  if (id == "crpo") return crpo_settings();
   throw UnknownSetting("unknown algorithm '" + id + "' (accepted: " + accepted() + ")");
 }
 
@@ -56,13 +62,17 @@ std::unique_ptr<OffPolicyAlgorithm<float>> make_algorithm(const std::string& id,
   throw UnknownSetting("unknown algorithm '" + id + "' (accepted: " + accepted() + ")");
 }
 
-bool is_on_policy(const std::string& id) { return id == "ppo" || id == "ppo-lag" || id == "cpo"; }
+bool is_on_policy(const std::string& id) {
+  return id == "ppo" || id == "ppo-lag" || id == "cpo" || id == "rcpo" || id == "crpo";
+}
 
 std::unique_ptr<OnPolicyAlgorithm<float>> make_on_policy_algorithm(const std::string& id, int obs_dim, int act_dim,
                                                                    const Settings& s, uint64_t seed) {
   if (id == "ppo") return std::make_unique<Ppo<float>>(obs_dim, act_dim, s, seed);
   if (id == "ppo-lag") return std::make_unique<PpoLag<float>>(obs_dim, act_dim, s, seed);
   if (id == "cpo") return std::make_unique<Cpo<float>>(obs_dim, act_dim, s, seed);
+  if (id == "rcpo") return std::make_unique<Rcpo<float>>(obs_dim, act_dim, s, seed);
+  if (id == "crpo") return std::make_unique<Crpo<float>>(obs_dim, act_dim, s, seed);
   throw UnknownSetting("unknown on-policy algorithm '" + id + "'");
 }
 

@@ -6,6 +6,8 @@
 #include <cmath>
 
 #include "rl/algo/cpo.hpp"
+#include "rl/algo/crpo.hpp"
+#include "rl/algo/rcpo.hpp"
 #include "rl/train/on_policy.hpp"
 #include "sim/core/rng.hpp"
 
@@ -187,4 +189,53 @@ TEST_CASE("CPO runs end to end and logs its case") {
     }
   });
   CHECK(rows == 2);
+}
+
+TEST_CASE("CRPO steps on the reward while Ĵ_C ≤ d + 2 and on the cost beyond; RCPO's step has KL ≈ δ") {
+  Fixture f;  // (for the batch)
+  Settings s = crpo_settings();
+  for (double jc : {0.0, 2.0, 2.5, 40.0}) {
+    CAPTURE(jc);
+    Crpo<double> c(3, 2, s, 4);
+    Metrics m;
+    c.update(f.b, jc, m);
+    double rs = -1;
+    for (int i = 0; i < m.n; ++i)
+      if (std::string(m.names[i]) == "Misc/RewardStep") rs = m.values[i];
+    CHECK(rs == (jc <= 2.0 ? 1.0 : 0.0));
+  }
+  Settings rs = rcpo_settings();
+  Rcpo<double> r(3, 2, rs, 4);
+  Metrics m;
+  r.update(f.b, 1.0, m);
+  double kl = -1, lam = -1;
+  for (int i = 0; i < m.n; ++i) {
+    if (std::string(m.names[i]) == "Train/KL") kl = m.values[i];
+    if (std::string(m.names[i]) == "Metrics/LagrangeMultiplier") lam = m.values[i];
+  }
+  CHECK(lam == doctest::Approx(0.001 + 0.035).epsilon(1e-6));  // one Adam step up (Ĵ_C = 1 > 0)
+  CHECK(kl > 0.3 * rs["target_kl"]);
+  CHECK(kl < 1.5 * rs["target_kl"]);
+}
+
+TEST_CASE("RCPO and CRPO run end to end") {
+  for (const char* id : {"rcpo", "crpo"}) {
+    CAPTURE(id);
+    Settings s = std::string(id) == "rcpo" ? rcpo_settings() : crpo_settings();
+    s.set("steps=800", id);
+    s.set("steps_per_epoch=400", id);
+    std::unique_ptr<OnPolicyAlgorithm<float>> a;
+    if (std::string(id) == "rcpo") a = std::make_unique<Rcpo<float>>(3, 1, s, 5);
+    else a = std::make_unique<Crpo<float>>(3, 1, s, 5);
+    OnPolicyTrainer t("Pendulum-v1", *a, s, 9);
+    int rows = 0;
+    t.run([&](const EpochRow& r) {
+      ++rows;
+      for (const auto& [k, v] : r.metrics) {
+        CAPTURE(k);
+        CHECK(std::isfinite(v));
+      }
+    });
+    CHECK(rows == 2);
+  }
 }

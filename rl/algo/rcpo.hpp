@@ -1,0 +1,65 @@
+// RCPO as OmniSafe implements it (spec algorithms §6; OS naive_lagrange/rcpo.py): each epoch
+// the multiplier λ takes its Adam step on −λ(Ĵ_C − d) (lagrange.hpp), then one natural-
+// gradient step without line search on the surrogate with Â = (A^R − λA^C)/(1 + λ):
+//   θ ← θ_old + √(2δ/(xᵀHx + 1e-8))·x,  x = H⁻¹g,  δ = 0.01
+// (The original paper folds λc into the reward of one critic; the benchmark used OmniSafe's.)
+#pragma once
+#include "rl/algo/lagrange.hpp"
+#include "rl/algo/natural_pg.hpp"
+
+namespace fdpi::rl {
+
+inline Settings rcpo_settings() {
+  Settings s = natural_pg_settings();
+  s.def("lambda_init", 0.001, "initial Lagrange multiplier").def("lambda_lr", 0.035, "Adam lr of the multiplier");
+  return s;
+}
+
+template <typename S>
+class Rcpo : public NaturalPG<S> {
+ public:
+  using Base = NaturalPG<S>;
+  using Vec = typename Base::Vec;
+  using VecD = typename Base::VecD;
+  Rcpo(int obs, int act, const Settings& s, uint64_t seed)
+      : Base(obs, act, s, seed, true), lag_(s["lambda_init"], s["lambda_lr"], s["cost_limit"]) {}
+
+  std::vector<std::string> metric_names() const override {
+    return {"Metrics/LagrangeMultiplier", "Loss/Loss_pi", "Loss/Loss_reward_critic", "Loss/Loss_cost_critic",
+            "Train/KL", "Train/Entropy", "Train/PolicyStd", "Misc/Alpha", "Misc/FinalStepNorm", "Misc/xHx",
+            "Misc/gradient_norm"};
+  }
+
+ protected:
+  void before_update(double mean_ep_cost, Metrics& m) override {
+    if (!std::isfinite(mean_ep_cost))
+      throw NonFinite("Metrics/EpCost is undefined (no episode finished this epoch): raise steps_per_epoch");
+    lag_.update(mean_ep_cost);
+    m.put("Metrics/LagrangeMultiplier", lag_.value());
+  }
+  void surrogate_advantage(const Vec& adv_r, const Vec& adv_c, Vec& out) override {
+    const S l = S(lag_.value());
+    out = (adv_r - l * adv_c) / (S(1) + l);
+  }
+  void actor_update(const RolloutBatch<S>& b, double, Metrics& m) override {
+    VecD g, x, hx;
+    this->surrogate(b, this->adv_, &g);
+    this->conjugate_gradient(b, g, x);
+    this->fvp(b, x, hx);
+    const double xhx = x.dot(hx), alpha = std::sqrt(2 * this->s_["target_kl"] / (xhx + 1e-8));
+    const VecD step = alpha * x;
+    if (!step.allFinite()) throw NonFinite("RCPO's natural-gradient step is not finite");
+    this->set_flat(this->theta_old_ + step);
+    m.put("Loss/Loss_pi", -this->surrogate(b, this->adv_));
+    m.put("Train/KL", this->mean_kl(b));
+    m.put("Misc/Alpha", alpha);
+    m.put("Misc/FinalStepNorm", step.norm());
+    m.put("Misc/xHx", xhx);
+    m.put("Misc/gradient_norm", g.norm());
+  }
+
+ private:
+  Lagrange lag_;
+};
+
+}  // namespace fdpi::rl
