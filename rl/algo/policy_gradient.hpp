@@ -202,14 +202,46 @@ class PolicyGradient : public OnPolicyAlgorithm<S> {
     return loss;
   }
 
-  // actor step on the algorithm's loss; global-norm clip over μ net and log σ together
-  double actor_step(double& mean_ratio) {
+  // a loss term on μ and log σ directly (FOCOPS, CUP: KL to a reference policy); adds its
+  // dL/dμ into dmu (resized by the callee when used) and dL/dlog σ into the policy; returns
+  // its value, or false-y `used` when the algorithm has none
+  virtual double actor_extra(const Mat& mu, Mat& dmu, bool& used) {
+    (void)mu, (void)dmu;
+    used = false;
+    return 0;
+  }
+
+
+ public:
+  // the algorithm's actor loss on the current minibatch and its gradients in the policy's
+  // grads (no step): the piece the finite-difference tests check
+  double actor_objective(double& mean_ratio) {
     const Mat& mu = pi_.forward(x_mb_);
     pi_.log_prob(mu, u_mb_, logp_mb_);
-    const double loss = actor_loss(logp_mb_, logp_old_mb_, adv_mb_, dlogp_, mean_ratio);
-    if (!std::isfinite(loss)) throw NonFinite("Loss/Loss_pi is not finite");
+    double loss = actor_loss(logp_mb_, logp_old_mb_, adv_mb_, dlogp_, mean_ratio);
     pi_.zero_grad();
-    pi_.backward_log_prob(mu, u_mb_, dlogp_);
+    bool extra = false;
+    loss += actor_extra(mu, dmu_, extra);
+    if (!std::isfinite(loss)) throw NonFinite("Loss/Loss_pi is not finite");
+    pi_.backward_log_prob(mu, u_mb_, dlogp_, extra ? &dmu_ : nullptr);
+    return loss;
+  }
+
+  // set up the minibatch of rows [first, first + k) of b in order, with π_old = the current
+  // policy and the algorithm's surrogate advantage (tests)
+  void set_minibatch(const RolloutBatch<S>& b, int first, int k) {
+    surrogate_advantage(b.adv_r, b.adv_c, adv_);
+    mu_old_ = pi_.forward(b.x);
+    log_std_old_ = pi_.log_std();
+    idx_.resize(b.size());
+    std::iota(idx_.begin(), idx_.end(), 0);
+    gather(b, first, k);
+  }
+
+ protected:
+  // actor step on the algorithm's loss; global-norm clip over μ net and log σ together
+  double actor_step(double& mean_ratio) {
+    const double loss = actor_objective(mean_ratio);
     auto& g = pi_.mean_net().grads();
     auto& gs = pi_.dlog_std();
     double sq = 0;
@@ -230,8 +262,10 @@ class PolicyGradient : public OnPolicyAlgorithm<S> {
     x_mb_.resize(k, b.x.cols());
     u_mb_.resize(k, b.u.cols());
     logp_old_mb_.resize(k), adv_mb_.resize(k), ret_r_mb_.resize(k), ret_c_mb_.resize(k);
+    mb_rows_.resize(k);
     for (int i = 0; i < k; ++i) {
       const int j = idx_[st + i];
+      mb_rows_[i] = j;
       x_mb_.row(i) = b.x.row(j);
       u_mb_.row(i) = b.u.row(j);
       logp_old_mb_(i) = b.logp(j);
@@ -249,7 +283,8 @@ class PolicyGradient : public OnPolicyAlgorithm<S> {
   nn::Adam<S> pi_adam_, std_adam_, vr_adam_, vc_adam_;
   double actor_lr0_;
   // workspaces
-  Mat x1_, u1_, mu_old_, x_mb_, u_mb_, gv_;
+  Mat x1_, u1_, mu_old_, x_mb_, u_mb_, gv_, dmu_;
+  std::vector<int> mb_rows_;  // batch rows of the current minibatch
   Vec lp1_, adv_, logp_mb_, logp_old_mb_, adv_mb_, ret_r_mb_, ret_c_mb_, dlogp_;
   nn::ParamVec<S> log_std_old_;
   std::vector<int> idx_;

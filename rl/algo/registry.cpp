@@ -2,7 +2,10 @@
 
 #include "rl/algo/cpo.hpp"
 #include "rl/algo/crpo.hpp"
+#include "rl/algo/cup.hpp"
 #include "rl/algo/dsac_t_pen.hpp"
+#include "rl/algo/focops.hpp"
+#include "rl/algo/ipo.hpp"
 #include "rl/algo/ppo.hpp"
 #include "rl/algo/ppo_lag.hpp"
 #include "rl/algo/rcpo.hpp"
@@ -25,6 +28,9 @@ const std::vector<AlgoInfo>& algorithms() {
       {"ppo-lag", "PPO-Lag: PPO on (A^R - λA^C)/(1 + λ), λ by Adam on the epoch's cost (spec §4)"},
       {"cpo", "CPO: trust-region step with the linearised cost constraint, five cases (spec §5)"},
       {"rcpo", "RCPO (OmniSafe): Lagrange multiplier + one natural-gradient step (spec §6)"},
+      {"focops", "FOCOPS (OmniSafe): per-state KL-bounded first-order projection, ν by Adam (spec §7)"},
+      {"cup", "CUP: PPO step on A^R, then a KL-anchored cost projection (spec §8)"},
+      {"ipo", "IPO (OmniSafe): PPO with the barrier penalty κ/(d - J_C), capped (spec §9)"},
       {"crpo", "CRPO: TRPO on A^R while the cost is within d + 2, else on -A^C (spec §10)"},
   };
   return list;
@@ -48,6 +54,9 @@ Settings algo_settings(const std::string& id) {
   if (id == "cpo") return cpo_settings();
   if (id == "rcpo") return rcpo_settings();
   if (id == "crpo") return crpo_settings();
+  if (id == "focops") return focops_settings();
+  if (id == "cup") return cup_settings();
+  if (id == "ipo") return ipo_settings();
   throw UnknownSetting("unknown algorithm '" + id + "' (accepted: " + accepted() + ")");
 }
 
@@ -63,7 +72,8 @@ std::unique_ptr<OffPolicyAlgorithm<float>> make_algorithm(const std::string& id,
 }
 
 bool is_on_policy(const std::string& id) {
-  return id == "ppo" || id == "ppo-lag" || id == "cpo" || id == "rcpo" || id == "crpo";
+  return id == "ppo" || id == "ppo-lag" || id == "cpo" || id == "rcpo" || id == "crpo" || id == "focops" ||
+         id == "cup" || id == "ipo";
 }
 
 std::unique_ptr<OnPolicyAlgorithm<float>> make_on_policy_algorithm(const std::string& id, int obs_dim, int act_dim,
@@ -73,6 +83,9 @@ std::unique_ptr<OnPolicyAlgorithm<float>> make_on_policy_algorithm(const std::st
   if (id == "cpo") return std::make_unique<Cpo<float>>(obs_dim, act_dim, s, seed);
   if (id == "rcpo") return std::make_unique<Rcpo<float>>(obs_dim, act_dim, s, seed);
   if (id == "crpo") return std::make_unique<Crpo<float>>(obs_dim, act_dim, s, seed);
+  if (id == "focops") return std::make_unique<Focops<float>>(obs_dim, act_dim, s, seed);
+  if (id == "cup") return std::make_unique<Cup<float>>(obs_dim, act_dim, s, seed);
+  if (id == "ipo") return std::make_unique<Ipo<float>>(obs_dim, act_dim, s, seed);
   throw UnknownSetting("unknown on-policy algorithm '" + id + "'");
 }
 

@@ -45,16 +45,48 @@ class GaussianPolicy {
 
   // given g_i = dL/d log π(u_i|x_i) for the last forward: adds dL/dθ (μ net and log σ)
   // ∂ log π/∂μ_d = (u_d − μ_d)/σ_d², ∂ log π/∂ log σ_d = ((u_d − μ_d)/σ_d)² − 1
-  void backward_log_prob(const Mat<S>& mu, const Mat<S>& U, const Vec& g) {
+  // extra_mu (optional, n × act) adds a direct dL/dμ (KL terms of FOCOPS and CUP)
+  void backward_log_prob(const Mat<S>& mu, const Mat<S>& U, const Vec& g, const Mat<S>* extra_mu = nullptr) {
     const int n = int(U.rows()), a = act_dim();
     G_.resize(n, a);
     for (int i = 0; i < n; ++i)
       for (int d = 0; d < a; ++d) {
         const S sd = std::exp(log_std_[d]), z = (U(i, d) - mu(i, d)) / sd;
-        G_(i, d) = g(i) * z / sd;
+        G_(i, d) = g(i) * z / sd + (extra_mu ? (*extra_mu)(i, d) : S(0));
         dlog_std_[d] += g(i) * (z * z - S(1));
       }
     mu_.backward(G_);
+  }
+
+  // KL(π_θ ‖ π_ref) per row (summed over dims) for the last forward's μ, with, when wanted,
+  // its gradients scaled by row weights w: dmu(i, d) += w_i ∂KL_i/∂μ_d = w_i (μ − μ_r)/σ_r²,
+  // and dlog_std_ += Σ_i w_i ∂KL_i/∂log σ_d = Σ_i w_i (σ²/σ_r² − 1)
+  void kl_to(const Mat<S>& mu, const Mat<S>& mu_ref, const ParamVec<S>& log_std_ref, Vec& kl) const {
+    const int n = int(mu.rows()), a = act_dim();
+    kl.resize(n);
+    for (int i = 0; i < n; ++i) {
+      double s = 0;
+      for (int d = 0; d < a; ++d) {
+        const double ln = log_std_[d], lr = log_std_ref[d], vn = std::exp(2 * ln), vr = std::exp(2 * lr);
+        const double dm = double(mu(i, d)) - double(mu_ref(i, d));
+        s += lr - ln + (vn + dm * dm) / (2 * vr) - 0.5;
+      }
+      kl(i) = S(s);
+    }
+  }
+  void kl_to_grad(const Mat<S>& mu, const Mat<S>& mu_ref, const ParamVec<S>& log_std_ref, const Vec& w,
+                  Mat<S>& dmu) {
+    const int n = int(mu.rows()), a = act_dim();
+    dmu.resize(n, a);
+    for (int d = 0; d < a; ++d) {
+      const double vr = std::exp(2 * double(log_std_ref[d])), vn = std::exp(2 * double(log_std_[d]));
+      double gs = 0;
+      for (int i = 0; i < n; ++i) {
+        dmu(i, d) = S(double(w(i)) * (double(mu(i, d)) - double(mu_ref(i, d))) / vr);
+        gs += double(w(i)) * (vn / vr - 1);
+      }
+      dlog_std_[d] += S(gs);
+    }
   }
 
   // mean over rows of Σ_d KL(N(μ_o, σ_o) ‖ N(μ, σ)) for the last forward's μ

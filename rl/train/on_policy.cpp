@@ -23,7 +23,10 @@ void OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) 
   const int epochs = int(std::max(1L, total / per_epoch));
   const bool norm_obs = s_.flag("obs_normalize");
   RolloutBuffer buf(per_epoch, spec.obs_dim, spec.act_dim, s_["gamma"], s_["lam"], s_["lam_c"]);
-  RunningNormalizer norm(spec.obs_dim);
+  RunningNormalizer norm(spec.obs_dim), rnorm(1), cnorm(1);
+  // per-step reward / cost normalisers (IPO's defaults; logged returns stay raw)
+  const bool norm_r = s_.has("reward_normalize") && s_.flag("reward_normalize");
+  const bool norm_c = s_.has("cost_normalize") && s_.flag("cost_normalize");
   RolloutBatch<float> batch;
   std::vector<float> raw(spec.obs_dim), x(spec.obs_dim), u(spec.act_dim), fin(spec.obs_dim);
   const auto t0 = std::chrono::steady_clock::now();
@@ -44,7 +47,10 @@ void OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) 
       algo_.act(x.data(), noise, u.data(), logp, vr, vc);
       sum_vr += vr, sum_vc += vc;
       const sim::StepResult r = env->step(u.data(), raw.data());
-      buf.store(x.data(), u.data(), r.reward, r.cost, vr, vc, logp);
+      float rs = r.reward, cs = r.cost;
+      if (norm_r) rnorm.normalize(&r.reward, &rs);
+      if (norm_c) cnorm.normalize(&r.cost, &cs);
+      buf.store(x.data(), u.data(), rs, cs, vr, vc, logp);
       ret += r.reward, cost += r.cost, ++len, ++steps;
       const bool done = r.terminated || r.truncated, epoch_end = t + 1 == per_epoch;
       if (done || epoch_end) {
