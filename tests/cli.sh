@@ -29,6 +29,13 @@ check unknown-cmd 2 "$FDPI" frobnicate
 check unknown-opt 2 "$FDPI" play --env SafetyPointGoal1-v0 --bogus 1; expect unknown-opt "unknown option '--bogus'"
 check bad-episodes 2 "$FDPI" play --env SafetyPointGoal1-v0 --episodes zero; expect bad-episodes "must be an integer"
 check missing-value 2 "$FDPI" play --env; expect missing-value "needs a value"
+check envs-loco 0 "$FDPI" envs; expect envs-loco "SafetyHumanoidVelocity-v1 *376 *17 *1000"
+expect envs-loco "SafetyAntVelocity-v1 *27 *8 *1000 *0.050 *torso xy speed > 2.6222"
+check play-loco 0 "$FDPI" play --env SafetyHopperVelocity-v1 --policy random --episodes 2 --seed 1
+expect play-loco "mean return"
+check play-loco-render 2 "$FDPI" play --env SafetyHopperVelocity-v1 --policy random --render "$tmp/h.svg"
+expect play-loco-render "navigation envs only"
+check play-loco-scripted 2 "$FDPI" play --env SafetyAntVelocity-v1 --policy scripted
 check bad-policy 2 "$FDPI" play --env SafetyPointGoal1-v0 --policy clever
 check bad-render 2 "$FDPI" play --env SafetyPointGoal1-v0 --render out.jpg
 [ -e out.jpg ] && { echo "FAIL bad-render: created a file"; fail=1; }
@@ -68,5 +75,26 @@ check run-nan 3 "$FDPI" run --algo sac --env Pendulum-v1 --steps 2000 --out "$tm
 expect run-nan "is not finite at update"
 grep -q '"status": "failed"' "$tmp/r3/status.json" || { echo "FAIL run-nan: not marked failed"; fail=1; }
 [ -s "$tmp/r3/config.json" ] || { echo "FAIL run-nan: config lost"; fail=1; }
+# the on-policy family: one row per epoch with OmniSafe's names; deterministic; bad epochs refused
+for a in ppo ppo-lag cpo; do
+  check "run-$a" 0 "$FDPI" run --algo $a --env SafetyPointGoal1-v0 --steps 4000 --seed 2 --set steps_per_epoch=2000 \
+    --set update_iters=2 --out "$tmp/$a"
+  grep -q '"status": "finished"' "$tmp/$a/status.json" || { echo "FAIL run-$a: not finished"; fail=1; }
+  [ "$(wc -l < "$tmp/$a/progress.csv")" -eq 3 ] || { echo "FAIL run-$a: expected 2 epoch rows"; fail=1; }
+done
+head -1 "$tmp/ppo-lag/progress.csv" | grep -q "Metrics/LagrangeMultiplier" || { echo "FAIL run-ppo-lag: no multiplier column"; fail=1; }
+head -1 "$tmp/cpo/progress.csv" | grep -q "Misc/OptimCase" || { echo "FAIL run-cpo: no case column"; fail=1; }
+check run-ppo-lag2 0 "$FDPI" run --algo ppo-lag --env SafetyPointGoal1-v0 --steps 4000 --seed 2 --set steps_per_epoch=2000 \
+  --set update_iters=2 --out "$tmp/ppo-lag2"
+cut -d, -f1-8,11- "$tmp/ppo-lag/progress.csv" > "$tmp/q1"; cut -d, -f1-8,11- "$tmp/ppo-lag2/progress.csv" > "$tmp/q2"
+cmp -s "$tmp/q1" "$tmp/q2" || { echo "FAIL run-ppo-lag: not deterministic"; diff "$tmp/q1" "$tmp/q2" | head; fail=1; }
+check run-onpol-epoch 2 "$FDPI" run --algo ppo --env Pendulum-v1 --steps 1000 --set steps_per_epoch=2000 --out "$tmp/e"
+expect run-onpol-epoch "steps_per_epoch <= steps"
+check run-onpol-unknown 2 "$FDPI" run --algo cpo --env Pendulum-v1 --set warmup=3 --out "$tmp/e2"
+expect run-onpol-unknown "unknown setting 'warmup' for cpo"
+# a multiplier with no finished episode in an epoch: stopped with the reason, exit 3
+check run-onpol-noep 3 "$FDPI" run --algo ppo-lag --env SafetyPointGoal1-v0 --steps 1000 --set steps_per_epoch=500 --out "$tmp/e3"
+expect run-onpol-noep "no episode finished"
+grep -q '"status": "failed"' "$tmp/e3/status.json" || { echo "FAIL run-onpol-noep: not marked failed"; fail=1; }
 if [ $fail -eq 0 ]; then echo "cli: all checks passed"; fi
 exit $fail

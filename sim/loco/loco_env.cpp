@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "sim/core/registry.hpp"
 
@@ -17,10 +18,12 @@ LocoEnv::LocoEnv(RobotTask task) : task_(std::move(task)) {
   spec_.act_low.assign(spec_.act_dim, float(-task_.model.ctrl_limit));
   spec_.act_high.assign(spec_.act_dim, float(task_.model.ctrl_limit));
   spec_.control_dt = model_->dt();
+  char thr[32];
+  std::snprintf(thr, sizeof thr, "%.5g m/s", task_.threshold);
   switch (task_.speed) {
-    case RobotTask::Speed::RootX: spec_.costs = "x velocity > " + std::to_string(task_.threshold); break;
-    case RobotTask::Speed::BodyXY: spec_.costs = task_.speed_body + " xy speed > " + std::to_string(task_.threshold); break;
-    case RobotTask::Speed::ComXY: spec_.costs = "centre-of-mass xy speed > " + std::to_string(task_.threshold); break;
+    case RobotTask::Speed::RootX: spec_.costs = std::string("x velocity > ") + thr; break;
+    case RobotTask::Speed::BodyXY: spec_.costs = task_.speed_body + " xy speed > " + thr; break;
+    case RobotTask::Speed::ComXY: spec_.costs = std::string("centre-of-mass xy speed > ") + thr; break;
   }
   if (!task_.speed_body.empty()) speed_body_ = model_->body_index(task_.speed_body);
   ctrl_.assign(spec_.act_dim, 0.0);

@@ -34,6 +34,8 @@ int cmd_play(const std::vector<std::string>& argv) {
   auto* nav = dynamic_cast<sim::nav::NavEnv*>(env.get());
   if (policy != "random" && !nav)
     throw UsageError("fdpi play: the scripted policies exist for navigation envs only; use --policy random");
+  if (!render.empty() && !nav)
+    throw UsageError("fdpi play: --render draws navigation envs only (" + spec.id + " is a " + spec.family + " env)");
   std::unique_ptr<sim::nav::ScriptedPolicy> scripted;
   if (nav && policy != "random") scripted = std::make_unique<sim::nav::ScriptedPolicy>(*nav, policy == "scripted");
 
