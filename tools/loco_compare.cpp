@@ -331,6 +331,35 @@ int main(int argc, char** argv) {
     } else {
       std::printf("passive (%s, zero action): MuJoCo %.4f, ours %.4f\n", c.passive, pm.final_height, po.final_height);
     }
+    // joint limits under full bang-bang torques (the pattern of tests/sim/loco): worst
+    // violation of any range in either simulator
+    {
+      double worst_m = 0, worst_o = 0;
+      for (double sign : {1.0, -1.0}) {
+        auto bang = [sign, &task](int t, int i) { return sign * task.model.ctrl_limit * (((t / 50 + i) % 2) ? 1.0 : -1.0); };
+        mj_resetData(mj.m, mj.d);
+        mj_forward(mj.m, mj.d);
+        std::vector<double> q = om.qpos0(), v(om.nv(), 0.0);
+        std::vector<float> obs(env.spec().obs_dim), a(env.spec().act_dim);
+        env.set_state(q.data(), v.data(), obs.data());
+        std::vector<double> ctrl(mj.m->nu);
+        for (int t = 0; t < 150; ++t) {
+          for (int i = 0; i < mj.m->nu; ++i) ctrl[i] = bang(t, i), a[i] = float(bang(t, i));
+          mj_step_probe(mj, task, ctrl, dt);
+          env.step(a.data(), obs.data());
+          if (task.model.name == "Ant" && t < 40) continue;  // the ankles start outside their ranges
+          for (const auto& d : om.dofs()) {
+            if (!d.limited) continue;
+            const int j = mj_name2id(mj.m, mjOBJ_JOINT, d.name.c_str());
+            const double qm = mj.d->qpos[mj.m->jnt_qposadr[j]], qo = om.qpos()[d.qpos_index];
+            worst_m = std::max({worst_m, d.lo - qm, qm - d.hi});
+            worst_o = std::max({worst_o, d.lo - qo, qo - d.hi});
+          }
+        }
+      }
+      std::printf("joint limits under bang-bang full torque: worst violation MuJoCo %.4f rad, ours %.4f rad\n",
+                  worst_m, worst_o);
+    }
     // joint angles after holding a constant ctrl (sign conventions and static balance)
     for (double u : {0.0, 0.5}) {
       const int hn = int(std::lround(1.0 / dt));

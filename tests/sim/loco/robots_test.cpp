@@ -131,7 +131,8 @@ TEST_CASE("joint limits hold under maximal torques") {
       }
     }
     // soft limits (MuJoCo solreflimit / solimplimit) give way a little under full torque and
-    // at impact (the static give under the largest gear is ≈ 0.04 rad)
+    // at impact; MuJoCo itself, under this pattern (tools/loco_compare), reaches 0.04–0.66 rad
+    // (Walker2d the most), our limits 0.01–0.17 rad
     CHECK(worst < 0.2);
   }
 }
