@@ -15,9 +15,28 @@
 // the replacements pair malloc with free; GCC cannot see that they replace the builtins
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 static std::atomic<long> g_allocs{0};
-void* operator new(std::size_t n) {
+
+// Eigen's heap storage comes from malloc, not operator new: count malloc / calloc / realloc
+// too (glibc lets a program interpose them; the real ones are __libc_*)
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* malloc(std::size_t n) {
   ++g_allocs;
-  if (void* p = std::malloc(n ? n : 1)) return p;
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t k) {
+  ++g_allocs;
+  return __libc_calloc(n, k);
+}
+void* realloc(void* p, std::size_t n) {
+  ++g_allocs;
+  return __libc_realloc(p, n);
+}
+}
+void* operator new(std::size_t n) {
+  if (void* p = std::malloc(n ? n : 1)) return p;  // counted in malloc
   throw std::bad_alloc();
 }
 void operator delete(void* p) noexcept { std::free(p); }
@@ -48,6 +67,40 @@ TEST_CASE("no allocation in an update after the first, for every algorithm") {
     buf.sample(256, b);
     const long before = g_allocs.load();
     a->update(b, m);
-    CHECK(g_allocs.load() - before == 0);
+    const long n = g_allocs.load() - before;
+    CHECK(n == 0);
+  }
+}
+
+TEST_CASE("on-policy updates: allocations after the first (the paper's 4000-step epoch)") {
+  Eigen::setNbThreads(1);
+  for (const auto& info : fdpi::rl::algorithms()) {
+    if (!fdpi::rl::is_on_policy(info.id)) continue;
+    CAPTURE(info.id);
+    fdpi::rl::Settings s = fdpi::rl::algo_settings(info.id);
+    auto a = fdpi::rl::make_on_policy_algorithm(info.id, 60, 2, s, 1);
+    fdpi::rl::RolloutBuffer buf(4000, 60, 2, 0.99, 0.95, 0.95);
+    fdpi::sim::Rng r(4);
+    std::vector<float> x(60), u(2);
+    fdpi::rl::RolloutBatch<float> b;
+    fdpi::rl::Metrics m;
+    auto fill = [&] {
+      for (int k = 0; k < 4000; ++k) {
+        for (auto& v : x) v = float(r.uniform(-1, 1));
+        for (auto& v : u) v = float(r.uniform(-1, 1));
+        buf.store(x.data(), u.data(), r.uniform(), r.uniform() < 0.3, r.uniform(), r.uniform(), -2.0);
+        if (k % 1000 == 999) buf.finish_path(0, 0);
+      }
+      buf.get(b);
+    };
+    for (int k = 0; k < 2; ++k) {
+      fill();
+      a->update(b, 1.0, m);
+    }
+    fill();
+    const long before = g_allocs.load();
+    a->update(b, 1.0, m);
+    const long n = g_allocs.load() - before;
+    CHECK(n == 0);
   }
 }

@@ -94,7 +94,7 @@ class Cpo : public NaturalPG<S> {
     if (!std::isfinite(mean_ep_cost))
       throw NonFinite("Metrics/EpCost is undefined (no episode finished this epoch): raise steps_per_epoch");
     const double delta = this->s_["target_kl"], c = mean_ep_cost - this->s_["cost_limit"];
-    VecD g, bc, x, p, hx;
+    VecD &g = this->g_, &bc = this->bc_, &x = this->x_, &p = this->p_, &hx = this->hx_, &dir = this->dir_;
     const double rew_before = this->surrogate(b, b.adv_r, &g);
     const double cost_before = this->surrogate(b, b.adv_c, &bc);
     this->conjugate_gradient(b, g, x);
@@ -103,12 +103,13 @@ class Cpo : public NaturalPG<S> {
     this->conjugate_gradient(b, bc, p);
     const double r = g.dot(p), s = bc.dot(p);
     const CpoStep st = cpo_step(q, r, s, c, bc.dot(bc), delta);
-    const VecD dir = st.coef_x * x + st.coef_p * p;
+    dir = st.coef_x * x + st.coef_p * p;
     if (!dir.allFinite()) throw NonFinite("CPO's step direction is not finite (case " + std::to_string(st.optim_case) + ")");
     double frac = 1.0, kl = 0;
     int accepted = 0;
-    for (int k = 0; k < this->s_.integer("line_search_steps"); ++k) {
-      this->set_flat(this->theta_old_ + frac * dir);
+    for (int k = 0; k < this->line_search_steps_; ++k) {
+      this->theta_try_ = this->theta_old_ + frac * dir;
+      this->set_flat(this->theta_try_);
       const double rew = this->surrogate(b, b.adv_r), cost = this->surrogate(b, b.adv_c);
       kl = this->mean_kl(b);
       if (!std::isfinite(kl)) continue;  // OmniSafe's quirk: no shrink on a non-finite KL

@@ -94,6 +94,10 @@ class Cup : public Ppo<S> {
   }
 
  protected:
+  void swap_minibatch_work() override {
+    Base::swap_minibatch_work();
+    ref_.swap(alt_ref_), kl_.swap(alt_kl_), w_.swap(alt_w_);
+  }
   double actor_extra(const Mat& mu, Mat& dmu, bool& used) override {
     used = stage2_;
     if (!stage2_) return 0;
@@ -110,9 +114,9 @@ class Cup : public Ppo<S> {
   Lagrange lag_;
   bool stage2_ = false;
   double coef_ = 0;
-  Mat mu1_, ref_;
+  Mat mu1_, ref_, alt_ref_;
   nn::ParamVec<S> log_std1_;
-  Vec kl_, w_;
+  Vec kl_, w_, alt_kl_, alt_w_;
 };
 
 }  // namespace fdpi::rl

@@ -59,6 +59,10 @@ class Focops : public PolicyGradient<S> {
     const S l = S(lag_.value());
     out = (adv_r - l * adv_c) / (S(1) + l);
   }
+  void swap_minibatch_work() override {
+    Base::swap_minibatch_work();
+    ratio_.swap(alt_ratio_), adv_keep_.swap(alt_adv_), kl_.swap(alt_kl_), w_.swap(alt_w_), ref_.swap(alt_ref_);
+  }
   double actor_extra(const Mat& mu, Mat& dmu, bool& used) override {
     const int k = int(mu.rows());
     ref_.resize(k, mu.cols());
@@ -81,8 +85,8 @@ class Focops : public PolicyGradient<S> {
 
  private:
   Lagrange lag_;
-  Vec ratio_, adv_keep_, kl_, w_;
-  Mat ref_;
+  Vec ratio_, adv_keep_, kl_, w_, alt_ratio_, alt_adv_, alt_kl_, alt_w_;
+  Mat ref_, alt_ref_;
 };
 
 }  // namespace fdpi::rl

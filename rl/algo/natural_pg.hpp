@@ -33,10 +33,15 @@ inline Settings natural_pg_settings() {
 // x ≈ A⁻¹ rhs for a symmetric positive-definite A given as a product v ↦ Av: conjugate
 // gradient from x = 0, at most `iters` steps, stopping once ‖r‖ < 1e-10; 1e-6 is added to
 // the denominators (OmniSafe's variant)
+struct CgWork {
+  Eigen::VectorXd r, p, z;  // residual, direction, A·direction (kept between calls)
+};
 template <typename Product>
-void cg_solve(const Product& A, const Eigen::VectorXd& rhs, int iters, Eigen::VectorXd& x) {
-  x = Eigen::VectorXd::Zero(rhs.size());
-  Eigen::VectorXd r = rhs, p = rhs, z;
+void cg_solve(const Product& A, const Eigen::VectorXd& rhs, int iters, Eigen::VectorXd& x, CgWork& w) {
+  x.setZero(rhs.size());
+  Eigen::VectorXd &r = w.r, &p = w.p, &z = w.z;
+  r = rhs;
+  p = rhs;
   double rr = r.dot(r);
   for (int k = 0; k < iters; ++k) {
     A(p, z);
@@ -58,7 +63,9 @@ class NaturalPG : public PolicyGradient<S> {
   using Mat = typename Base::Mat;
   using VecD = Eigen::VectorXd;
 
-  NaturalPG(int obs, int act, const Settings& s, uint64_t seed, bool use_cost) : Base(obs, act, s, seed, use_cost) {}
+  NaturalPG(int obs, int act, const Settings& s, uint64_t seed, bool use_cost)
+      : Base(obs, act, s, seed, use_cost), line_search_steps_(s.integer("line_search_steps")),
+        cg_iters_(s.integer("cg_iters")), damping_(s["cg_damping"]) {}
 
   // the trust-region family has no actor optimiser: nothing to decay
   void end_epoch(int, int) override {}
@@ -163,7 +170,7 @@ class NaturalPG : public PolicyGradient<S> {
     net.backward(jv_);
     out.resize(v.size());
     const auto& g = net.grads();
-    const double damp = this->s_["cg_damping"];
+    const double damp = damping_;
     for (size_t i = 0; i < np; ++i) out(Eigen::Index(i)) = double(g[i]) + damp * v(Eigen::Index(i));
     for (int d = 0; d < a; ++d) {
       const Eigen::Index k = Eigen::Index(np + d);
@@ -174,7 +181,7 @@ class NaturalPG : public PolicyGradient<S> {
   // x ≈ H⁻¹ rhs: conjugate gradient from x = 0, cg_iters steps, residual tolerance 1e-10,
   // 1e-6 added to the denominators (OmniSafe's variant)
   void conjugate_gradient(const RolloutBatch<S>& b, const VecD& rhs, VecD& x) {
-    cg_solve([&](const VecD& v, VecD& out) { fvp(b, v, out); }, rhs, this->s_.integer("cg_iters"), x);
+    cg_solve([&](const VecD& v, VecD& out) { fvp(b, v, out); }, rhs, cg_iters_, x, cg_);
   }
 
  protected:
@@ -184,18 +191,19 @@ class NaturalPG : public PolicyGradient<S> {
   // TRPO: natural-gradient direction on the surrogate advantage, then the line search
   // accepting the first 0.8^k step whose surrogate improved and whose mean KL ≤ δ
   void trpo_step(const RolloutBatch<S>& b, const Vec& adv, Metrics& m) {
-    VecD g, x, hx;
+    VecD &g = g_, &x = x_, &hx = hx_, &dir = dir_;
     const double before = surrogate(b, adv, &g);
     conjugate_gradient(b, g, x);
     fvp(b, x, hx);
     const double xhx = x.dot(hx), delta = this->s_["target_kl"];
     const double alpha = std::sqrt(2 * delta / (xhx + 1e-8));
-    const VecD dir = alpha * x;
+    dir = alpha * x;
     if (!dir.allFinite()) throw NonFinite("the natural-gradient step direction is not finite");
     double frac = 1.0, kl = 0;
     int accepted = 0;
-    for (int k = 0; k < this->s_.integer("line_search_steps"); ++k) {
-      set_flat(theta_old_ + frac * dir);
+    for (int k = 0; k < line_search_steps_; ++k) {
+      theta_try_ = theta_old_ + frac * dir;
+      set_flat(theta_try_);
       const double now = surrogate(b, adv);
       kl = mean_kl(b);
       if (std::isfinite(now) && now - before >= 0 && kl <= delta) {
@@ -222,6 +230,10 @@ class NaturalPG : public PolicyGradient<S> {
     for (size_t i = 0; i < gs.size(); ++i) g(Eigen::Index(gp.size() + i)) = double(gs[i]);
   }
 
+  int line_search_steps_, cg_iters_;
+  double damping_;
+  CgWork cg_;
+  VecD g_, bc_, x_, p_, hx_, dir_, theta_try_;  // the update's vectors, kept allocated
   VecD theta_old_;
   Vec lp_, w_;
   Mat jv_;

@@ -75,7 +75,7 @@ class PolicyGradient : public OnPolicyAlgorithm<S> {
         std_adam_(size_t(act), {s["actor_lr"], 0.9, 0.999, 1e-8, 0.0}),
         vr_adam_(vr_.num_params(), {s["critic_lr"], 0.9, 0.999, 1e-8, s["max_grad_norm"]}),
         vc_adam_(vc_.num_params(), {s["critic_lr"], 0.9, 0.999, 1e-8, s["max_grad_norm"]}),
-        actor_lr0_(s["actor_lr"]), x1_(1, obs) {
+        actor_lr0_(s["actor_lr"]), critic_norm_coef_(s["critic_norm_coef"]), x1_(1, obs) {
     vr_.init_kaiming_uniform(init_rng_);
     vc_.init_kaiming_uniform(init_rng_);
   }
@@ -188,7 +188,7 @@ class PolicyGradient : public OnPolicyAlgorithm<S> {
     }
     v.zero_grad();
     v.backward(gv_);
-    const double coef = s_["critic_norm_coef"];
+    const double coef = critic_norm_coef_;  // (cached: a 16-character key would allocate)
     auto& p = v.params();
     auto& g = v.grads();
     double reg = 0;
@@ -258,7 +258,28 @@ class PolicyGradient : public OnPolicyAlgorithm<S> {
     return loss;
   }
 
+  // the minibatch workspaces come in two sets, for the full minibatch size and for the last,
+  // partial one of each pass: switching swaps them (O(1), no allocation) instead of resizing
+  struct MinibatchWork {
+    Mat x, u, gv, dmu;
+    Vec logp_old, adv, ret_r, ret_c, logp, dlogp;
+    std::vector<int> rows;
+    int size = -1;
+  };
+  virtual void swap_minibatch_work() {
+    x_mb_.swap(parked_.x), u_mb_.swap(parked_.u), gv_.swap(parked_.gv), dmu_.swap(parked_.dmu);
+    logp_old_mb_.swap(parked_.logp_old), adv_mb_.swap(parked_.adv), ret_r_mb_.swap(parked_.ret_r);
+    ret_c_mb_.swap(parked_.ret_c), logp_mb_.swap(parked_.logp), dlogp_.swap(parked_.dlogp);
+    mb_rows_.swap(parked_.rows);
+    pi_.swap_workspace();
+    std::swap(mb_size_, parked_.size);
+  }
+
   void gather(const RolloutBatch<S>& b, int st, int k) {
+    if (k != mb_size_) {
+      swap_minibatch_work();  // the other size's set (empty the first time)
+      mb_size_ = k;
+    }
     x_mb_.resize(k, b.x.cols());
     u_mb_.resize(k, b.u.cols());
     logp_old_mb_.resize(k), adv_mb_.resize(k), ret_r_mb_.resize(k), ret_c_mb_.resize(k);
@@ -281,10 +302,12 @@ class PolicyGradient : public OnPolicyAlgorithm<S> {
   nn::GaussianPolicy<S> pi_;
   nn::Mlp<S> vr_, vc_;
   nn::Adam<S> pi_adam_, std_adam_, vr_adam_, vc_adam_;
-  double actor_lr0_;
+  double actor_lr0_, critic_norm_coef_;
   // workspaces
   Mat x1_, u1_, mu_old_, x_mb_, u_mb_, gv_, dmu_;
   std::vector<int> mb_rows_;  // batch rows of the current minibatch
+  int mb_size_ = -1;          // rows of the current minibatch workspaces
+  MinibatchWork parked_;      // the other set
   Vec lp1_, adv_, logp_mb_, logp_old_mb_, adv_mb_, ret_r_mb_, ret_c_mb_, dlogp_;
   nn::ParamVec<S> log_std_old_;
   std::vector<int> idx_;

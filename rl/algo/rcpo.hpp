@@ -42,14 +42,15 @@ class Rcpo : public NaturalPG<S> {
     out = (adv_r - l * adv_c) / (S(1) + l);
   }
   void actor_update(const RolloutBatch<S>& b, double, Metrics& m) override {
-    VecD g, x, hx;
+    VecD &g = this->g_, &x = this->x_, &hx = this->hx_, &step = this->dir_;
     this->surrogate(b, this->adv_, &g);
     this->conjugate_gradient(b, g, x);
     this->fvp(b, x, hx);
     const double xhx = x.dot(hx), alpha = std::sqrt(2 * this->s_["target_kl"] / (xhx + 1e-8));
-    const VecD step = alpha * x;
+    step = alpha * x;
     if (!step.allFinite()) throw NonFinite("RCPO's natural-gradient step is not finite");
-    this->set_flat(this->theta_old_ + step);
+    this->theta_try_ = this->theta_old_ + step;
+    this->set_flat(this->theta_try_);
     m.put("Loss/Loss_pi", -this->surrogate(b, this->adv_));
     m.put("Train/KL", this->mean_kl(b));
     m.put("Misc/Alpha", alpha);

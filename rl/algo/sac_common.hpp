@@ -4,6 +4,7 @@
 // twin critics. Every loss has a value-only path (for finite-difference tests) and a
 // gradient path (the update), computed by the same code.
 #pragma once
+#include <array>
 #include <algorithm>
 #include <cmath>
 #include <initializer_list>
@@ -177,6 +178,11 @@ class SacCommon {
     const Mat<S>* ys[8];
 #pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
     for (int j = 0; j < 2 * K; ++j) ys[j] = &(j % 2 == 0 ? tw[j / 2].a : tw[j / 2].b)->forward(X, pi.action());
+    if (K != cur_k_) {  // workspaces per twin count: swapping them in keeps them allocated
+      if (cur_k_ >= 0) vals_.swap(park_vals_[cur_k_]), dvals_.swap(park_dvals_[cur_k_]), pick_a_.swap(park_pick_[cur_k_]);
+      vals_.swap(park_vals_[K]), dvals_.swap(park_dvals_[K]), pick_a_.swap(park_pick_[K]);
+      cur_k_ = K;
+    }
     vals_.resize(B, K);
     pick_a_.resize(B, K);
     for (int k = 0; k < K; ++k) {
@@ -250,6 +256,9 @@ class SacCommon {
   // workspaces
   Mat<S> next_u_, vals_, dvals_, du_;
   Eigen::Matrix<uint8_t, Eigen::Dynamic, Eigen::Dynamic> pick_a_;
+  int cur_k_ = -1;  // twin count of the workspaces above; the others are parked by count
+  std::array<Mat<S>, 9> park_vals_, park_dvals_;
+  std::array<Eigen::Matrix<uint8_t, Eigen::Dynamic, Eigen::Dynamic>, 9> park_pick_;
   Vec<S> next_logp_, dlogp_;
 };
 

@@ -111,6 +111,9 @@ class GaussianPolicy {
     return S(h);
   }
 
+  // exchange the backward workspace with a second one (learners alternating two batch sizes)
+  void swap_workspace() { G_.swap(G_alt_); }
+
   void zero_grad() {
     mu_.zero_grad();
     std::fill(dlog_std_.begin(), dlog_std_.end(), S(0));
@@ -125,7 +128,7 @@ class GaussianPolicy {
   }
   Mlp<S> mu_;
   ParamVec<S> log_std_, dlog_std_;
-  Mat<S> G_;
+  Mat<S> G_, G_alt_;
 };
 
 }  // namespace fdpi::rl::nn

@@ -52,9 +52,6 @@ class Mlp {
     }
     params_.assign(n, Scalar(0));
     grads_.assign(n, Scalar(0));
-    z_.resize(layers());
-    h_.resize(layers());
-    delta_.resize(layers());
   }
 
   int layers() const { return int(sizes_.size()) - 1; }
@@ -102,44 +99,47 @@ class Mlp {
   // Y = f(X); X is batch × in_dim. The returned reference stays valid until the next forward.
   const Mat<Scalar>& forward(const Eigen::Ref<const Mat<Scalar>>& X) {
     if (X.cols() != in_dim()) throw std::invalid_argument("Mlp::forward: input has the wrong width");
-    x_ = X;
+    cur_ = slot(X.rows());
+    Work& w = work_[cur_];
+    w.x = X;
     for (int l = 0; l < layers(); ++l) {
-      const Mat<Scalar>& in = l == 0 ? x_ : h_[l - 1];
-      z_[l].resize(X.rows(), sizes_[l + 1]);
-      z_[l].noalias() = in * W(l);
+      const Mat<Scalar>& in = l == 0 ? w.x : w.h[l - 1];
+      w.z[l].resize(X.rows(), sizes_[l + 1]);
+      w.z[l].noalias() = in * W(l);
       g_gemm_flops += 2.0 * double(X.rows()) * sizes_[l] * sizes_[l + 1];
-      z_[l].rowwise() += b(l);
+      w.z[l].rowwise() += b(l);
       if (l + 1 < layers()) {
         if (act_ == Activation::ReLU)
-          h_[l] = z_[l].cwiseMax(Scalar(0));
+          w.h[l] = w.z[l].cwiseMax(Scalar(0));
         else
-          h_[l] = z_[l].array().tanh().matrix();
+          w.h[l] = w.z[l].array().tanh().matrix();
       }
     }
-    return z_.back();
+    return w.z.back();
   }
 
   // Given G = dL/dY for the last forward's batch, adds dL/dθ into grads() (call
   // zero_grad() first) and, when dX is given, writes dL/dX.
   void backward(const Eigen::Ref<const Mat<Scalar>>& G, Mat<Scalar>* dX = nullptr) {
     const int L = layers();
-    delta_[L - 1] = G;  // dL/dz of the output layer
+    Work& w = work_[cur_];
+    w.delta[L - 1] = G;  // dL/dz of the output layer
     for (int l = L - 1; l >= 0; --l) {
-      Mat<Scalar>& d = delta_[l];
+      Mat<Scalar>& d = w.delta[l];
       if (l + 1 < L) activation_grad(l, d);
-      const Mat<Scalar>& in = l == 0 ? x_ : h_[l - 1];
+      const Mat<Scalar>& in = l == 0 ? w.x : w.h[l - 1];
       dW(l).noalias() += in.transpose() * d;
       g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
       db(l) += d.colwise().sum();
       if (l > 0) {
-        delta_[l - 1].resize(d.rows(), sizes_[l]);
-        delta_[l - 1].noalias() = d * W(l).transpose();
+        w.delta[l - 1].resize(d.rows(), sizes_[l]);
+        w.delta[l - 1].noalias() = d * W(l).transpose();
         g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
       }
     }
     if (dX) {
       dX->resize(G.rows(), in_dim());
-      dX->noalias() = delta_[0] * W(0).transpose();
+      dX->noalias() = w.delta[0] * W(0).transpose();
       g_gemm_flops += 2.0 * double(G.rows()) * sizes_[0] * sizes_[1];
     }
   }
@@ -148,15 +148,16 @@ class Mlp {
   // held fixed, e.g. the critics inside a policy loss, which need only dL/du)
   void backward_input(const Eigen::Ref<const Mat<Scalar>>& G, int first, Mat<Scalar>& dX) {
     const int L = layers();
-    delta_[L - 1] = G;
+    Work& w = work_[cur_];
+    w.delta[L - 1] = G;
     for (int l = L - 1; l > 0; --l) {
-      Mat<Scalar>& d = delta_[l];
+      Mat<Scalar>& d = w.delta[l];
       if (l + 1 < L) activation_grad(l, d);
-      delta_[l - 1].resize(d.rows(), sizes_[l]);
-      delta_[l - 1].noalias() = d * W(l).transpose();
+      w.delta[l - 1].resize(d.rows(), sizes_[l]);
+      w.delta[l - 1].noalias() = d * W(l).transpose();
       g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
     }
-    Mat<Scalar>& d0 = delta_[0];
+    Mat<Scalar>& d0 = w.delta[0];
     if (L > 1) activation_grad(0, d0);
     const int k = in_dim() - first;
     dX.resize(G.rows(), k);
@@ -168,21 +169,23 @@ class Mlp {
   // parameter tangent laid out as params() (Fisher-vector products of the TRPO family)
   void jvp(const Scalar* dtheta, Mat<Scalar>& out) {
     const int L = layers();
+    Work& w = work_[cur_];
     for (int l = 0; l < L; ++l) {
-      const Mat<Scalar>& in = l == 0 ? x_ : h_[l - 1];
+      const Mat<Scalar>& in = l == 0 ? w.x : w.h[l - 1];
       Eigen::Map<const Mat<Scalar>> dW(dtheta + w_offset_[l], sizes_[l], sizes_[l + 1]);
       Eigen::Map<const Eigen::Matrix<Scalar, 1, Eigen::Dynamic>> db(dtheta + b_offset_[l], sizes_[l + 1]);
-      jz_.resize(in.rows(), sizes_[l + 1]);
-      jz_.noalias() = in * dW;
-      if (l > 0) jz_.noalias() += jh_ * W(l);
-      jz_.rowwise() += db;
+      Mat<Scalar>& jz = w.jz[l];
+      jz.resize(in.rows(), sizes_[l + 1]);
+      jz.noalias() = in * dW;
+      if (l > 0) jz.noalias() += w.jh[l - 1] * W(l);
+      jz.rowwise() += db;
       g_gemm_flops += 2.0 * double(in.rows()) * sizes_[l] * sizes_[l + 1] * (l > 0 ? 2 : 1);
       if (l + 1 < L) {
-        jh_ = jz_;
-        activation_grad(l, jh_);  // dh = f'(z) ⊙ dz
+        w.jh[l] = jz;
+        activation_grad(l, w.jh[l]);  // dh = f'(z) ⊙ dz
       }
     }
-    out = jz_;
+    out = w.jz[L - 1];
   }
 
   void zero_grad() { std::fill(grads_.begin(), grads_.end(), Scalar(0)); }
@@ -190,20 +193,42 @@ class Mlp {
  private:
   // d ← d ⊙ f'(z_l): ReLU' = 1[z > 0], tanh' = 1 − tanh²
   void activation_grad(int l, Mat<Scalar>& d) const {
+    const Work& w = work_[cur_];
     if (act_ == Activation::ReLU)
-      d.array() *= (z_[l].array() > Scalar(0)).template cast<Scalar>();
+      d.array() *= (w.z[l].array() > Scalar(0)).template cast<Scalar>();
     else
-      d.array() *= Scalar(1) - h_[l].array().square();
+      d.array() *= Scalar(1) - w.h[l].array().square();
+  }
+
+  // workspaces per batch size: a learner that alternates a few sizes (minibatch, its last
+  // partial minibatch, the full epoch batch, one row) keeps one set each, so no pass
+  // reallocates once every size has been seen
+  struct Work {
+    Eigen::Index rows = -1;
+    Mat<Scalar> x;                            // input copy
+    std::vector<Mat<Scalar>> z, h, delta;     // pre-activations, activations, dL/dz
+    std::vector<Mat<Scalar>> jz, jh;          // jvp: dz, dh per layer
+  };
+  int slot(Eigen::Index rows) {
+    for (size_t i = 0; i < work_.size(); ++i)
+      if (work_[i].rows == rows) return int(i);
+    work_.emplace_back();
+    Work& w = work_.back();
+    w.rows = rows;
+    w.z.resize(layers());
+    w.h.resize(layers());
+    w.delta.resize(layers());
+    w.jz.resize(layers());
+    w.jh.resize(layers());
+    return int(work_.size()) - 1;
   }
 
   std::vector<int> sizes_;
   Activation act_;
   std::vector<size_t> w_offset_, b_offset_;
   ParamVec<Scalar> params_, grads_;
-  // workspaces: input copy, pre-activations z, activations h, dL/dz per layer
-  Mat<Scalar> x_;
-  std::vector<Mat<Scalar>> z_, h_, delta_;
-  Mat<Scalar> jz_, jh_;  // jvp workspaces
+  std::vector<Work> work_;
+  int cur_ = 0;  // the workspace of the last forward
 };
 
 }  // namespace fdpi::rl::nn

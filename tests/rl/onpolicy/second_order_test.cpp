@@ -23,13 +23,14 @@ TEST_CASE("conjugate gradient solves a small SPD system to tolerance") {
   VecD b(5);
   b << 1, -2, 0.5, 3, -1;
   VecD x;
-  cg_solve([&](const VecD& v, VecD& out) { out = A * v; }, b, 15, x);
+  CgWork w;
+  cg_solve([&](const VecD& v, VecD& out) { out = A * v; }, b, 15, x, w);
   // (the 1e-6 added to the denominators stalls the iteration once pᵀAp ~ 1e-6)
   CHECK((A * x - b).norm() < 1e-4 * b.norm());
   CHECK((x - A.ldlt().solve(b)).norm() < 1e-4 * x.norm());
   // fewer iterations than the dimension leave a residual
   VecD x2;
-  cg_solve([&](const VecD& v, VecD& out) { out = A * v; }, b, 2, x2);
+  cg_solve([&](const VecD& v, VecD& out) { out = A * v; }, b, 2, x2, w);
   CHECK((A * x2 - b).norm() > 1e-3);
 }
 
