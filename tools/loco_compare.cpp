@@ -178,9 +178,9 @@ struct Gait {
   }
 };
 
-// random search + hill climbing on our simulator for the fastest open-loop gait (mean
-// forward speed over 10 s, counted until the robot becomes unhealthy), then the same gait in
-// MuJoCo: evidence that the velocity thresholds can be exceeded without a learner
+// random search + hill climbing on our simulator for the open-loop gait with the highest mean
+// constrained velocity over 10 s (counted until the robot becomes unhealthy), then the same
+// gait in MuJoCo: evidence that the velocity thresholds can be exceeded without a learner
 int search(const std::string& dir) {
   const struct { const char* xml; RobotTask (*make)(); } robots[] = {
       {"half_cheetah.xml", half_cheetah}, {"hopper.xml", hopper}, {"swimmer.xml", swimmer},
@@ -205,7 +205,9 @@ int search(const std::string& dir) {
     };
     auto score = [&](const Gait& g) {
       const Run o = run_ode(env, [&](int t, int i) { return g.at(t, i, dt, lim); }, steps, stop);
-      return o.mean_fwd * std::min(1.0, o.healthy_s / 10.0);  // short-lived gaits score less
+      // the constrained velocity (x velocity, or horizontal speed for Ant and Humanoid), counted
+      // while healthy: short-lived gaits score less
+      return o.mean_speed * std::min(1.0, o.healthy_s / 10.0);
     };
     Gait best = random_gait();
     double best_s = score(best);
