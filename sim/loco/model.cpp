@@ -153,9 +153,9 @@ double soft_cfm(double d, double m_eff, double cfm_unit) { return (1 - d) / (d *
 // objects deliberately never freed (an aborted ODE step's threading state), kept reachable
 void keep_forever(void* p) {
   static std::mutex m;
-  static std::vector<void*> kept;
+  static auto* kept = new std::vector<void*>;  // never destroyed: reachable until the very end
   std::lock_guard<std::mutex> lock(m);
-  kept.push_back(p);
+  kept->push_back(p);
 }
 
 }  // namespace
@@ -175,18 +175,22 @@ Model::Model(const ModelSpec& spec) : spec_(spec) {
 }
 
 Model::~Model() {
+  if (broken_) {
+    // after an aborted step ODE's world and job list are inconsistent and their teardown
+    // reports that through the handlers (from noexcept destructors): a broken world is kept,
+    // reachable, instead of freed (one small leak per blow-up)
+    keep_forever(world_);
+    keep_forever(threading_);
+    keep_forever(contacts_);
+    keep_forever(ground_);
+    for (auto& g : geoms_) keep_forever(g.id);
+    return;
+  }
   for (auto& g : geoms_) dGeomDestroy(g.id);
   if (ground_) dGeomDestroy(ground_);
   if (contacts_) dJointGroupDestroy(contacts_);
-  // after an aborted step ODE's job list is not empty and its teardown reports that
-  // through the (throwing) handlers: a broken world's leftovers are then leaked, not freed
-  try {
-    if (world_) dWorldDestroy(world_);  // destroys bodies and joints
-    // (ODE's job-list destructor would report the aborted step from a noexcept context)
-    if (threading_ && !broken_) dThreadingFreeImplementation(threading_);
-    if (threading_ && broken_) keep_forever(threading_);
-  } catch (const OdeFailure&) {
-  }
+  if (world_) dWorldDestroy(world_);  // destroys bodies and joints
+  if (threading_) dThreadingFreeImplementation(threading_);
 }
 
 int Model::dof_qpos(const std::string& name) const {
