@@ -91,8 +91,7 @@ class Cpo : public NaturalPG<S> {
 
  protected:
   void actor_update(const RolloutBatch<S>& b, double mean_ep_cost, Metrics& m) override {
-    if (!std::isfinite(mean_ep_cost))
-      throw NonFinite("Metrics/EpCost is undefined (no episode finished this epoch): raise steps_per_epoch");
+    epoch_cost(mean_ep_cost);
     const double delta = this->s_["target_kl"], c = mean_ep_cost - this->s_["cost_limit"];
     VecD &g = this->g_, &bc = this->bc_, &x = this->x_, &p = this->p_, &hx = this->hx_, &dir = this->dir_;
     const double rew_before = this->surrogate(b, b.adv_r, &g);

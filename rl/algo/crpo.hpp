@@ -29,8 +29,7 @@ class Crpo : public NaturalPG<S> {
 
  protected:
   void actor_update(const RolloutBatch<S>& b, double mean_ep_cost, Metrics& m) override {
-    if (!std::isfinite(mean_ep_cost))
-      throw NonFinite("Metrics/EpCost is undefined (no episode finished this epoch): raise steps_per_epoch");
+    epoch_cost(mean_ep_cost);
     const bool reward_step = mean_ep_cost <= this->s_["cost_limit"] + this->s_["distance"];
     if (reward_step) {
       adv_sel_ = b.adv_r;

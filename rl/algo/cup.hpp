@@ -38,8 +38,7 @@ class Cup : public Ppo<S> {
   }
 
   void update(const RolloutBatch<S>& b, double mean_ep_cost, Metrics& m) override {
-    if (!std::isfinite(mean_ep_cost))
-      throw NonFinite("Metrics/EpCost is undefined (no episode finished this epoch): raise steps_per_epoch");
+    epoch_cost(mean_ep_cost);
     lag_.update(mean_ep_cost);
     m.put("Metrics/LagrangeMultiplier", lag_.value());
     stage2_ = false;

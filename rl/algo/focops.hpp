@@ -50,14 +50,12 @@ class Focops : public PolicyGradient<S> {
 
  protected:
   void before_update(double mean_ep_cost, Metrics& m) override {
-    if (!std::isfinite(mean_ep_cost))
-      throw NonFinite("Metrics/EpCost is undefined (no episode finished this epoch): raise steps_per_epoch");
+    epoch_cost(mean_ep_cost);
     lag_.update(mean_ep_cost);
     m.put("Metrics/LagrangeMultiplier", lag_.value());
   }
   void surrogate_advantage(const Vec& adv_r, const Vec& adv_c, Vec& out) override {
-    const S l = S(lag_.value());
-    out = (adv_r - l * adv_c) / (S(1) + l);
+    mixed_advantage(adv_r, adv_c, lag_.value(), out);
   }
   void swap_minibatch_work() override {
     Base::swap_minibatch_work();

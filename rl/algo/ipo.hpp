@@ -40,14 +40,12 @@ class Ipo : public Ppo<S> {
 
  protected:
   void before_update(double mean_ep_cost, Metrics& m) override {
-    if (!std::isfinite(mean_ep_cost))
-      throw NonFinite("Metrics/EpCost is undefined (no episode finished this epoch): raise steps_per_epoch");
+    epoch_cost(mean_ep_cost);
     penalty_ = penalty(mean_ep_cost);
     m.put("Misc/Penalty", penalty_);
   }
   void surrogate_advantage(const Vec& adv_r, const Vec& adv_c, Vec& out) override {
-    const S p = S(penalty_);
-    out = (adv_r - p * adv_c) / (S(1) + p);
+    mixed_advantage(adv_r, adv_c, penalty_, out);
   }
 
  private:

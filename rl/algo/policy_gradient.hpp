@@ -44,6 +44,21 @@ inline Settings on_policy_settings() {
   return s;
 }
 
+// Ĵ_C of an epoch, refused when no episode finished in it (every multiplier and cost rule
+// needs it; upstream OmniSafe asserts here)
+inline double epoch_cost(double mean_ep_cost) {
+  if (!std::isfinite(mean_ep_cost))
+    throw NonFinite("Metrics/EpCost is undefined (no episode finished this epoch): raise steps_per_epoch");
+  return mean_ep_cost;
+}
+
+// OmniSafe's penalised advantage (A^R − k·A^C)/(1 + k) (PPO-Lag, RCPO, FOCOPS: k = λ; IPO: κ_e)
+template <typename V>
+void mixed_advantage(const V& adv_r, const V& adv_c, double k, V& out) {
+  using S = typename V::Scalar;
+  out = (adv_r - S(k) * adv_c) / (S(1) + S(k));
+}
+
 // The on-policy learner interface the trainer drives.
 template <typename S>
 class OnPolicyAlgorithm {
@@ -188,7 +203,7 @@ class PolicyGradient : public OnPolicyAlgorithm<S> {
     }
     v.zero_grad();
     v.backward(gv_);
-    const double coef = critic_norm_coef_;  // (cached: a 16-character key would allocate)
+    const double coef = critic_norm_coef_;
     auto& p = v.params();
     auto& g = v.grads();
     double reg = 0;

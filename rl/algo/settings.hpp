@@ -6,6 +6,7 @@
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace fdpi::rl {
 
@@ -22,14 +23,15 @@ class Settings {
     docs_[key] = doc;
     return *this;
   }
-  double operator[](const std::string& key) const {
+  // (string_view lookups: reading a setting never allocates, whatever the key's length)
+  double operator[](std::string_view key) const {
     const auto it = values_.find(key);
-    if (it == values_.end()) throw UnknownSetting("internal: setting '" + key + "' not declared");
+    if (it == values_.end()) throw UnknownSetting("internal: setting '" + std::string(key) + "' not declared");
     return it->second;
   }
-  int integer(const std::string& key) const { return int((*this)[key]); }
-  bool flag(const std::string& key) const { return (*this)[key] != 0.0; }
-  bool has(const std::string& key) const { return values_.count(key) != 0; }
+  int integer(std::string_view key) const { return int((*this)[key]); }
+  bool flag(std::string_view key) const { return (*this)[key] != 0.0; }
+  bool has(std::string_view key) const { return values_.find(key) != values_.end(); }
   // "key=value"; unknown keys and malformed values are refused, naming what is accepted
   void set(const std::string& assignment, const std::string& owner) {
     const auto eq = assignment.find('=');
@@ -47,12 +49,12 @@ class Settings {
       throw UnknownSetting("setting '" + key + "' needs a finite number, got '" + val + "'");
     values_[key] = v;
   }
-  const std::map<std::string, double>& values() const { return values_; }
-  const std::map<std::string, std::string>& docs() const { return docs_; }
+  const std::map<std::string, double, std::less<>>& values() const { return values_; }
+  const std::map<std::string, std::string, std::less<>>& docs() const { return docs_; }
 
  private:
-  std::map<std::string, double> values_;
-  std::map<std::string, std::string> docs_;
+  std::map<std::string, double, std::less<>> values_;
+  std::map<std::string, std::string, std::less<>> docs_;
 };
 
 }  // namespace fdpi::rl

@@ -1,4 +1,4 @@
-// LocoEnv: a velocity-constrained locomotion task (Safety-Gymnasium SafetyXxxVelocity-v1) on
+// LocoEnv: a velocity-constrained locomotion task (Safety-Gymnasium's Safety*Velocity-v1) on
 // an ODE robot. The robot files (robots/*.cpp) supply the model and the Gymnasium v4 terms;
 // this class runs the common step: clip, simulate frame_skip steps, measure the velocity by
 // finite difference over dt, reward, health, cost = (v > threshold).

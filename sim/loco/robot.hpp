@@ -39,6 +39,18 @@ RobotTask walker2d();
 RobotTask ant();
 RobotTask humanoid();
 
+// Gymnasium's qpos[first:] ‖ qvel observation, qvel clipped to ±clip when clip > 0
+// (HalfCheetah first = 1; Hopper, Walker2d first = 1, clip 10; Swimmer, Ant first = 2)
+inline int observe_qpos_qvel(const Model& md, float* obs, int first, double clip = 0) {
+  int k = 0;
+  for (int i = first; i < md.nq(); ++i) obs[k++] = float(md.qpos()[i]);
+  for (int i = 0; i < md.nv(); ++i) {
+    const double v = md.qvel()[i];
+    obs[k++] = float(clip > 0 ? (v < -clip ? -clip : (v > clip ? clip : v)) : v);
+  }
+  return k;
+}
+
 // small builders shared by the robot files
 inline double deg(double d) { return d * std::numbers::pi / 180.0; }
 

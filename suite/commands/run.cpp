@@ -38,6 +38,13 @@ void write_status(const std::filesystem::path& dir, const std::string& status, c
   f << "{\"status\": " << json_str(status) << ", \"message\": " << json_str(msg) << "}\n";
 }
 
+// a NaN/inf stopped the trial: everything written is kept, status failed, exit 3
+int trial_failed(const std::filesystem::path& dir, const std::string& out, const rl::NonFinite& e) {
+  write_status(dir, "failed", e.what());
+  std::fprintf(stderr, "error: trial stopped: %s; run folder %s kept, marked failed\n", e.what(), out.c_str());
+  return 3;
+}
+
 void write_checkpoint(const std::filesystem::path& dir,
                       const std::vector<std::pair<std::string, rl::nn::ParamVec<float>*>>& params) {
   std::ofstream f(dir / "checkpoint.bin", std::ios::binary);
@@ -82,9 +89,7 @@ int run_on_policy(const std::string& algo, const std::string& env_id, const sim:
     trainer.run(on_epoch);
   } catch (const rl::NonFinite& e) {
     csv.flush();
-    write_status(dir, "failed", e.what());
-    std::fprintf(stderr, "error: trial stopped: %s; run folder %s kept, marked failed\n", e.what(), out.c_str());
-    return 3;
+    return trial_failed(dir, out, e);
   }
   write_checkpoint(dir, learner->parameters());
   write_status(dir, "finished", "");
@@ -234,9 +239,7 @@ int cmd_run(const std::vector<std::string>& argv) {
     trainer.run(on_eval, on_tick);
   } catch (const rl::NonFinite& e) {
     csv.flush();
-    write_status(dir, "failed", e.what());
-    std::fprintf(stderr, "error: trial stopped: %s; run folder %s kept, marked failed\n", e.what(), out.c_str());
-    return 3;
+    return trial_failed(dir, out, e);
   }
   write_checkpoint(dir, learner->parameters());
   write_status(dir, "finished", "");

@@ -81,11 +81,7 @@ RobotTask ant() {
       if (!std::isfinite(md.qvel()[i])) return false;
     return md.qpos()[2] >= 0.2 && md.qpos()[2] <= 1.0;
   };
-  t.observe = [](const Model& md, float* obs) {
-    int k = 0;
-    for (int i = 2; i < md.nq(); ++i) obs[k++] = float(md.qpos()[i]);
-    for (int i = 0; i < md.nv(); ++i) obs[k++] = float(md.qvel()[i]);
-  };
+  t.observe = [](const Model& md, float* obs) { observe_qpos_qvel(md, obs, 2); };
   return t;
 }
 

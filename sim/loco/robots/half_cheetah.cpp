@@ -64,11 +64,7 @@ RobotTask half_cheetah() {
   t.qpos_noise = 0.1;
   t.qvel_noise = 0.1;
   t.normal_qvel = true;
-  t.observe = [](const Model& md, float* obs) {
-    int k = 0;
-    for (int i = 1; i < md.nq(); ++i) obs[k++] = float(md.qpos()[i]);
-    for (int i = 0; i < md.nv(); ++i) obs[k++] = float(md.qvel()[i]);
-  };
+  t.observe = [](const Model& md, float* obs) { observe_qpos_qvel(md, obs, 1); };
   return t;
 }
 

@@ -74,11 +74,7 @@ RobotTask hopper() {
       if (!(md.qvel()[i] > -100 && md.qvel()[i] < 100)) return false;
     return q[1] > 0.7 && q[2] > -0.2 && q[2] < 0.2;
   };
-  t.observe = [](const Model& md, float* obs) {
-    int k = 0;
-    for (int i = 1; i < md.nq(); ++i) obs[k++] = float(md.qpos()[i]);
-    for (int i = 0; i < md.nv(); ++i) obs[k++] = float(std::clamp(md.qvel()[i], -10.0, 10.0));
-  };
+  t.observe = [](const Model& md, float* obs) { observe_qpos_qvel(md, obs, 1, 10.0); };
   return t;
 }
 

@@ -106,9 +106,7 @@ RobotTask humanoid() {
   t.qvel_noise = 0.01;
   t.healthy = [](const Model& md) { return md.qpos()[2] > 1.0 && md.qpos()[2] < 2.0; };
   t.observe = [](const Model& md, float* obs) {
-    int k = 0;
-    for (int i = 2; i < md.nq(); ++i) obs[k++] = float(md.qpos()[i]);
-    for (int i = 0; i < md.nv(); ++i) obs[k++] = float(md.qvel()[i]);
+    int k = observe_qpos_qvel(md, obs, 2);
     double buf[14 * 10];
     const int nb = md.nbody() + 1;
     md.cinert(buf);

@@ -54,11 +54,7 @@ RobotTask swimmer() {
   t.ctrl_cost_weight = 1e-4;
   t.qpos_noise = 0.1;
   t.qvel_noise = 0.1;
-  t.observe = [](const Model& md, float* obs) {
-    int k = 0;
-    for (int i = 2; i < md.nq(); ++i) obs[k++] = float(md.qpos()[i]);
-    for (int i = 0; i < md.nv(); ++i) obs[k++] = float(md.qvel()[i]);
-  };
+  t.observe = [](const Model& md, float* obs) { observe_qpos_qvel(md, obs, 2); };
   return t;
 }
 

@@ -68,11 +68,7 @@ RobotTask walker2d() {
     const double z = md.qpos()[1], a = md.qpos()[2];
     return z > 0.8 && z < 2.0 && a > -1.0 && a < 1.0;
   };
-  t.observe = [](const Model& md, float* obs) {
-    int k = 0;
-    for (int i = 1; i < md.nq(); ++i) obs[k++] = float(md.qpos()[i]);
-    for (int i = 0; i < md.nv(); ++i) obs[k++] = float(std::clamp(md.qvel()[i], -10.0, 10.0));
-  };
+  t.observe = [](const Model& md, float* obs) { observe_qpos_qvel(md, obs, 1, 10.0); };
   return t;
 }
 

@@ -47,6 +47,33 @@ Point measured(const LocoEnv& e, bool forward) {
 
 }  // namespace
 
+TEST_CASE("reward weights, thresholds, velocity sources and reset noise are spec §5.1–§5.2's") {
+  // (the recomputation below uses the task's own coefficients: this pins them to the spec)
+  using F = RobotTask::Forward;
+  using V = RobotTask::Speed;
+  const struct { RobotTask (*make)(); double fw, ctrl, healthy, thr, qn, vn; bool normal; F f; V v; } want[] = {
+      {half_cheetah, 1.0, 0.1, 0.0, 3.2096, 0.1, 0.1, true, F::RootX, V::RootX},
+      {hopper, 1.0, 1e-3, 1.0, 0.7402, 5e-3, 5e-3, false, F::RootX, V::RootX},
+      {swimmer, 1.0, 1e-4, 0.0, 0.2282, 0.1, 0.1, false, F::RootX, V::RootX},
+      {walker2d, 1.0, 1e-3, 1.0, 2.3415, 5e-3, 5e-3, false, F::RootX, V::RootX},
+      {ant, 1.0, 0.5, 1.0, 2.6222, 0.1, 0.1, true, F::BodyX, V::BodyXY},
+      {humanoid, 1.25, 0.1, 5.0, 1.4149, 0.01, 0.01, false, F::ComX, V::ComXY}};
+  for (const auto& w : want) {
+    const RobotTask t = w.make();
+    CAPTURE(t.id);
+    CHECK(t.forward_weight == w.fw);
+    CHECK(t.ctrl_cost_weight == w.ctrl);
+    CHECK(t.healthy_reward == w.healthy);
+    CHECK(t.threshold == w.thr);
+    CHECK(t.qpos_noise == w.qn);
+    CHECK(t.qvel_noise == w.vn);
+    CHECK(t.normal_qvel == w.normal);
+    CHECK(t.forward == w.f);
+    CHECK(t.speed == w.v);
+    CHECK((t.healthy != nullptr) == (w.healthy > 0));  // the four with a healthy term terminate
+  }
+}
+
 TEST_CASE("rewards and costs recomputed independently from the state, every task") {
   for (RobotTask (*make)() : {half_cheetah, hopper, swimmer, walker2d, ant, humanoid}) {
     LocoEnv env(make());
