@@ -45,7 +45,7 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 TEST_CASE("no allocation in an update after the first, for every algorithm") {
   Eigen::setNbThreads(1);
   for (const auto& info : fdpi::rl::algorithms()) {
-    if (fdpi::rl::is_on_policy(info.id)) continue;  // off-policy updates only (see the issue-5 note)
+    if (fdpi::rl::is_on_policy(info.id) || fdpi::rl::is_fcsrl(info.id)) continue;  // their own cases below
     CAPTURE(info.id);
     fdpi::rl::Settings s = fdpi::rl::algo_settings(info.id);
     auto a = fdpi::rl::make_algorithm(info.id, 60, 2, s, 1);
@@ -102,5 +102,40 @@ TEST_CASE("on-policy updates: allocations after the first (the paper's 4000-step
     a->update(b, 1.0, m);
     const long n = g_allocs.load() - before;
     CHECK(n == 0);
+  }
+}
+
+TEST_CASE("FCSRL: no allocation in an update after the first (batch 256, window 10, 2×256)") {
+  Eigen::setNbThreads(1);
+  fdpi::rl::Settings s = fdpi::rl::algo_settings("fcsrl");
+  fdpi::rl::Fcsrl<float> a(60, 2, s, 1);
+  fdpi::rl::EpisodeReplay buf(4096, 60, 2, 1, 300, 3);
+  fdpi::sim::Rng r(4);
+  std::vector<float> x(60), u(2), x2(60);
+  for (int k = 0; k < 4000; ++k) {
+    for (auto& v : x) v = float(r.uniform(-1, 1));
+    for (auto& v : x2) v = float(r.uniform(-1, 1));
+    for (auto& v : u) v = float(r.uniform(-1, 1));
+    const bool end = k % 250 == 249;
+    buf.add(0, x.data(), u.data(), x2.data(), float(r.uniform()), r.uniform() < 0.3 ? 1.f : 0.f, r.uniform() < 0.01,
+            end);
+    if (end) buf.commit(0);
+  }
+  fdpi::rl::SeqBatch<float> b;
+  fdpi::rl::Metrics m;
+  fdpi::rl::nn::Mat<float> X(8, 60), eps(8, 2), U;
+  X.setConstant(0.1f);
+  eps.setZero();
+  for (int k = 0; k < 3; ++k) {  // updates 0 and 2 include the actor step
+    buf.sample(256, a.window(), b);
+    a.update(b, m);
+    a.act(X, eps, true, U);
+  }
+  for (int k = 0; k < 2; ++k) {  // one update with and one without the actor step
+    buf.sample(256, a.window(), b);
+    const long before = g_allocs.load();
+    a.update(b, m);
+    a.act(X, eps, true, U);
+    CHECK(g_allocs.load() - before == 0);
   }
 }

@@ -32,6 +32,7 @@ const std::vector<AlgoInfo>& algorithms() {
       {"cup", "CUP: PPO step on A^R, then a KL-anchored cost projection (spec §8)"},
       {"ipo", "IPO (OmniSafe): PPO with the barrier penalty κ/(d - J_C), capped (spec §9)"},
       {"crpo", "CRPO: TRPO on A^R while the cost is within d + 2, else on -A^C (spec §10)"},
+      {"fcsrl", "FCSRL + TD3-Lag: latent dynamics and max-cost feasibility representation, PID λ (spec §17)"},
   };
   return list;
 }
@@ -57,6 +58,7 @@ Settings algo_settings(const std::string& id) {
   if (id == "focops") return focops_settings();
   if (id == "cup") return cup_settings();
   if (id == "ipo") return ipo_settings();
+  if (id == "fcsrl") return fcsrl_settings();
   throw UnknownSetting("unknown algorithm '" + id + "' (accepted: " + accepted() + ")");
 }
 
@@ -87,6 +89,12 @@ std::unique_ptr<OnPolicyAlgorithm<float>> make_on_policy_algorithm(const std::st
   if (id == "cup") return std::make_unique<Cup<float>>(obs_dim, act_dim, s, seed);
   if (id == "ipo") return std::make_unique<Ipo<float>>(obs_dim, act_dim, s, seed);
   throw UnknownSetting("unknown on-policy algorithm '" + id + "'");
+}
+
+bool is_fcsrl(const std::string& id) { return id == "fcsrl"; }
+
+std::unique_ptr<Fcsrl<float>> make_fcsrl(int obs_dim, int act_dim, const Settings& s, uint64_t seed) {
+  return std::make_unique<Fcsrl<float>>(obs_dim, act_dim, s, seed);
 }
 
 }  // namespace fdpi::rl

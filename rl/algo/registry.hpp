@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "rl/algo/algorithm.hpp"
+#include "rl/algo/fcsrl.hpp"
 #include "rl/algo/policy_gradient.hpp"
 
 namespace fdpi::rl {
@@ -23,5 +24,8 @@ std::unique_ptr<OffPolicyAlgorithm<float>> make_algorithm(const std::string& id,
 bool is_on_policy(const std::string& id);
 std::unique_ptr<OnPolicyAlgorithm<float>> make_on_policy_algorithm(const std::string& id, int obs_dim, int act_dim,
                                                                    const Settings& s, uint64_t seed);
+// FCSRL (TD3-Lag with the representation losses): its own trainer
+bool is_fcsrl(const std::string& id);
+std::unique_ptr<Fcsrl<float>> make_fcsrl(int obs_dim, int act_dim, const Settings& s, uint64_t seed);
 
 }  // namespace fdpi::rl

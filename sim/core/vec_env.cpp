@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <exception>
+#include <string>
 
 #include "sim/core/registry.hpp"
 #include "sim/core/rng.hpp"
@@ -24,6 +25,13 @@ VecEnv::VecEnv(const std::string& id, int num_envs, uint64_t seed, int num_threa
   cost_.assign(num_envs, 0.f);
   terminated_.assign(num_envs, 0);
   truncated_.assign(num_envs, 0);
+  goal_met_.assign(num_envs, 0);
+  substeps_.assign(num_envs, 0);
+}
+
+void VecEnv::set_action_repeat(int k) {
+  if (k < 1) throw std::invalid_argument("VecEnv: action repeat must be >= 1 (got " + std::to_string(k) + ")");
+  repeat_ = k;
 }
 
 void VecEnv::reset() {
@@ -45,11 +53,24 @@ void VecEnv::step(const float* actions) {
   for (int i = 0; i < n; ++i) {
     try {
       float* o = &obs_[size_t(i) * obs_dim_];
-      const StepResult r = envs_[i]->step(actions + size_t(i) * act_dim_, o);
-      reward_[i] = r.reward;
-      cost_[i] = r.cost;
+      float reward = 0.f, cost = 0.f;
+      bool goal = false;
+      StepResult r;
+      int k = 0;
+      while (k < repeat_) {
+        r = envs_[i]->step(actions + size_t(i) * act_dim_, o);
+        ++k;
+        reward += r.reward;
+        cost += r.cost;
+        goal = goal || r.goal_met;
+        if (r.terminated || r.truncated) break;
+      }
+      reward_[i] = reward;
+      cost_[i] = cost;
       terminated_[i] = r.terminated;
       truncated_[i] = r.truncated;
+      goal_met_[i] = goal;
+      substeps_[i] = k;
       if (r.terminated || r.truncated) {
         // keep the terminal observation, then start the next episode in place
         std::memcpy(&final_obs_[size_t(i) * obs_dim_], o, sizeof(float) * obs_dim_);

@@ -9,6 +9,10 @@
 //                    included (auto-reset never loses the last cost)
 // Env i draws from its own random stream derive_seed(seed, i): results are
 // bit-identical for any thread count.
+// With an action repeat k > 1 (FCSRL's wrapper, spec algorithms §17) one step() applies
+// each env's action for up to k env steps, stopping at the end of its episode: reward and
+// cost are the sums, goal_met(i) is set if any of them reached a goal, substeps(i) counts
+// the env steps taken.
 #pragma once
 #include <memory>
 #include <string>
@@ -25,6 +29,8 @@ class VecEnv {
   const EnvSpec& spec() const { return envs_.front()->spec(); }
   int size() const { return int(envs_.size()); }
   void set_threads(int n) { threads_ = n < 1 ? 1 : n; }
+  void set_action_repeat(int k);
+  int action_repeat() const { return repeat_; }
 
   // reset every env (episode counters restart; random streams continue)
   void reset();
@@ -38,14 +44,17 @@ class VecEnv {
   bool terminated(int i) const { return terminated_[i] != 0; }
   bool truncated(int i) const { return truncated_[i] != 0; }
   bool done(int i) const { return terminated(i) || truncated(i); }
+  bool goal_met(int i) const { return goal_met_[i] != 0; }
+  int substeps(int i) const { return substeps_[i]; }
   Env& env(int i) { return *envs_[i]; }
 
  private:
   std::vector<std::unique_ptr<Env>> envs_;
-  int threads_;
+  int threads_, repeat_ = 1;
   int obs_dim_, act_dim_;
   std::vector<float> obs_, final_obs_, reward_, cost_;
-  std::vector<char> terminated_, truncated_;
+  std::vector<char> terminated_, truncated_, goal_met_;
+  std::vector<int> substeps_;
 };
 
 }  // namespace fdpi::sim

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "rl/algo/registry.hpp"
+#include "rl/train/fcsrl_trainer.hpp"
 #include "rl/train/off_policy.hpp"
 #include "rl/train/on_policy.hpp"
 #include "sim/core/registry.hpp"
@@ -97,9 +98,73 @@ int run_on_policy(const std::string& algo, const std::string& env_id, const sim:
   return 0;
 }
 
+// the evaluated trainers (the FDPI off-policy family, FCSRL): one progress row per
+// evaluation; train(on_eval, on_tick) runs the trial and returns the parameters to save
+template <typename Train>
+int run_evaluated(const std::string& algo, const std::string& env_id, const Settings& s, uint64_t seed,
+                  const std::filesystem::path& dir, const std::string& out, Train&& train) {
+  std::ofstream csv(dir / "progress.csv");
+  bool header = false;
+  const bool tty = isatty(fileno(stdout));
+  const long total = long(s["steps"]);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::printf("run %s on %s, seed %llu, %ld steps -> %s\n", algo.c_str(), env_id.c_str(), (unsigned long long)seed,
+              total, out.c_str());
+  std::fflush(stdout);
+  auto on_eval = [&](const rl::EvalRow& r) {
+    if (!header) {
+      csv << "TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/EpRet,Train/EpCost,Time/Total,Time/FPS,"
+             "Train/Updates,FeasibleRatio,DualActive,ViolationShare";
+      for (const auto& [k, v] : r.metrics) csv << "," << k;
+      csv << "\n";
+      header = true;
+    }
+    char line[512];
+    std::snprintf(line, sizeof line, "%ld,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f,%.1f,%ld,%.6g,%.6g,%.6g", r.steps, r.ep_ret,
+                  r.ep_cost, r.ep_len, r.train_ret, r.train_cost, r.time_total, r.fps, r.updates, r.feasible_ratio,
+                  r.dual_active, r.violation_share);
+    csv << line;
+    for (const auto& [k, v] : r.metrics) {
+      std::snprintf(line, sizeof line, ",%.6g", v);
+      csv << line;
+    }
+    csv << "\n";
+    csv.flush();
+    if (tty) std::printf("\r\033[K");
+    std::printf("step %9ld  EpRet %9.3f  EpCost %7.2f  EpLen %6.1f  fps %7.0f\n", r.steps, r.ep_ret, r.ep_cost, r.ep_len,
+                r.fps);
+    std::fflush(stdout);
+  };
+  long last_bar = 0;
+  auto on_tick = [&](long steps) {
+    if (!tty || steps - last_bar < 1000) return;
+    last_bar = steps;
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double frac = double(steps) / double(total);
+    const double eta = frac > 0 ? secs * (1 - frac) / frac : 0;
+    const int w = 30, filled = int(frac * w);
+    std::printf("\r[%.*s%*s] %5.1f%%  %ld/%ld  ETA %4.0fs", filled, "##############################", w - filled, "",
+                100 * frac, steps, total, eta);
+    std::fflush(stdout);
+  };
+  try {
+    write_checkpoint(dir, train(on_eval, on_tick));
+  } catch (const rl::NonFinite& e) {
+    csv.flush();
+    return trial_failed(dir, out, e);
+  }
+  write_status(dir, "finished", "");
+  if (tty) std::printf("\r\033[K");
+  std::printf("finished: run folder %s\n", out.c_str());
+  return 0;
+}
+
 Settings merged_settings(const std::string& algo) {
   Settings s = rl::algo_settings(algo);
-  if (!rl::is_on_policy(algo)) rl::declare_trainer_settings(s);
+  if (rl::is_fcsrl(algo))
+    rl::declare_fcsrl_trainer_settings(s);
+  else if (!rl::is_on_policy(algo))
+    rl::declare_trainer_settings(s);
   if (algo == "sac-fdpi-paper") s.set("is_beta=1", algo);  // eq. (8): an undecayed product
   return s;
 }
@@ -156,6 +221,16 @@ int cmd_run(const std::vector<std::string>& argv) {
         s["steps_per_epoch"] > s["steps"])
       throw UsageError("fdpi run: steps, steps_per_epoch, batch, update_iters and eval_every must be >= 1, and "
                        "steps_per_epoch <= steps");
+  } else if (rl::is_fcsrl(algo)) {
+    try {
+      rl::Fcsrl<float>::validate(s);
+    } catch (const rl::UnknownSetting& e) {
+      throw UsageError(std::string("fdpi run: ") + e.what());
+    }
+    if (s["steps"] < 1 || s["eval_every"] < 1 || s["eval_episodes"] < 1 || s["num_envs"] < 1 || s["batch"] < 1 ||
+        s["buffer"] < 1 || s["action_repeat"] < 1 || s["collect_per_step"] < 1 || s["warmup_episodes"] < 0)
+      throw UsageError("fdpi run: steps, eval_every, eval_episodes, num_envs, batch, buffer, action_repeat and "
+                       "collect_per_step must be >= 1, warmup_episodes >= 0");
   } else if (s["steps"] < 1 || s["eval_every"] < 1 || s["num_envs"] < 1 || s["batch"] < 1 || s["buffer"] < s["batch"]) {
     throw UsageError("fdpi run: steps, eval_every, num_envs and batch must be >= 1 and buffer >= batch");
   }
@@ -188,64 +263,20 @@ int cmd_run(const std::vector<std::string>& argv) {
   Eigen::setNbThreads(1);
   const sim::EnvSpec& spec = entry->spec;
   if (rl::is_on_policy(algo)) return run_on_policy(algo, env_id, spec, s, seed, dir, out);
+  if (rl::is_fcsrl(algo)) {
+    auto learner = rl::make_fcsrl(spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
+    rl::FcsrlTrainer trainer(env_id, *learner, s, seed);
+    return run_evaluated(algo, env_id, s, seed, dir, out, [&](auto& on_eval, auto& on_tick) {
+      trainer.run(on_eval, on_tick);
+      return learner->parameters();
+    });
+  }
   auto learner = rl::make_algorithm(algo, spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
   rl::OffPolicyTrainer trainer(env_id, *learner, s, seed);
-
-  std::ofstream csv(dir / "progress.csv");
-  bool header = false;
-  const bool tty = isatty(fileno(stdout));
-  const long total = long(s["steps"]);
-  const auto t0 = std::chrono::steady_clock::now();
-  std::printf("run %s on %s, seed %llu, %ld steps -> %s\n", algo.c_str(), env_id.c_str(), (unsigned long long)seed,
-              total, out.c_str());
-  std::fflush(stdout);
-  auto on_eval = [&](const rl::EvalRow& r) {
-    if (!header) {
-      csv << "TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/EpRet,Train/EpCost,Time/Total,Time/FPS,"
-             "Train/Updates,FeasibleRatio,DualActive,ViolationShare";
-      for (const auto& [k, v] : r.metrics) csv << "," << k;
-      csv << "\n";
-      header = true;
-    }
-    char line[512];
-    std::snprintf(line, sizeof line, "%ld,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f,%.1f,%ld,%.6g,%.6g,%.6g", r.steps, r.ep_ret,
-                  r.ep_cost, r.ep_len, r.train_ret, r.train_cost, r.time_total, r.fps, r.updates, r.feasible_ratio,
-                  r.dual_active, r.violation_share);
-    csv << line;
-    for (const auto& [k, v] : r.metrics) {
-      std::snprintf(line, sizeof line, ",%.6g", v);
-      csv << line;
-    }
-    csv << "\n";
-    csv.flush();
-    if (tty) std::printf("\r\033[K");
-    std::printf("step %9ld  EpRet %9.3f  EpCost %7.2f  EpLen %6.1f  fps %7.0f\n", r.steps, r.ep_ret, r.ep_cost, r.ep_len,
-                r.fps);
-    std::fflush(stdout);
-  };
-  long last_bar = 0;
-  auto on_tick = [&](long steps) {
-    if (!tty || steps - last_bar < 1000) return;
-    last_bar = steps;
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double frac = double(steps) / double(total);
-    const double eta = frac > 0 ? secs * (1 - frac) / frac : 0;
-    const int w = 30, filled = int(frac * w);
-    std::printf("\r[%.*s%*s] %5.1f%%  %ld/%ld  ETA %4.0fs", filled, "##############################", w - filled, "",
-                100 * frac, steps, total, eta);
-    std::fflush(stdout);
-  };
-  try {
+  return run_evaluated(algo, env_id, s, seed, dir, out, [&](auto& on_eval, auto& on_tick) {
     trainer.run(on_eval, on_tick);
-  } catch (const rl::NonFinite& e) {
-    csv.flush();
-    return trial_failed(dir, out, e);
-  }
-  write_checkpoint(dir, learner->parameters());
-  write_status(dir, "finished", "");
-  if (tty) std::printf("\r\033[K");
-  std::printf("finished: run folder %s\n", out.c_str());
-  return 0;
+    return learner->parameters();
+  });
 }
 
 }  // namespace fdpi::suite

@@ -34,3 +34,57 @@ TEST_CASE("ring buffer keeps the last `capacity` transitions and their violation
   }
   CHECK(seen.size() == 3);  // uniform sampling reaches every stored transition
 }
+
+#include "rl/buffer/episode_replay.hpp"
+
+TEST_CASE("episode replay: episodes enter whole when they end; windows run on in order and wrap") {
+  using fdpi::rl::EpisodeReplay;
+  using fdpi::rl::SeqBatch;
+  // 2 envs, capacity 7; each transition's x = its id, x2 = id + 0.5
+  EpisodeReplay rb(7, 1, 1, 2, 4, 3);
+  auto add = [&](int env, float id, bool term, bool trunc, float c = 0) {
+    const float x = id, x2 = id + 0.5f, u = -id;
+    rb.add(env, &x, &u, &x2, id * 10, c, term, trunc);
+  };
+  add(0, 1, false, false);
+  add(1, 11, false, false, 1);
+  add(0, 2, false, false);
+  CHECK(rb.size() == 0);  // nothing finished yet
+  CHECK(rb.pending(0) == 2);
+  add(1, 12, true, false);
+  rb.commit(1);  // env 1's episode first: ids 11, 12
+  CHECK(rb.size() == 2);
+  add(0, 3, false, true);
+  rb.commit(0);  // then 1, 2, 3
+  CHECK(rb.size() == 5);
+  CHECK(rb.violation_share() == doctest::Approx(1.0 / 5));
+  SeqBatch<double> b;
+  for (int rep = 0; rep < 20; ++rep) {
+    rb.sample(4, 3, b);
+    for (int k = 0; k < 4; ++k) {
+      // ring order 11 12 1 2 3: entry n of a window is n places on, mod 5
+      const double order[5] = {11, 12, 1, 2, 3};
+      int start = -1;
+      for (int j = 0; j < 5; ++j)
+        if (order[j] == b.x(k, 0)) start = j;
+      REQUIRE(start >= 0);
+      for (int n = 0; n < 3; ++n) {
+        const double id = order[(start + n) % 5];
+        const Eigen::Index row = b.row(n, k);
+        CHECK(b.x2(row, 0) == id + 0.5);
+        CHECK(b.u(row, 0) == -id);
+        CHECK(b.r(row) == doctest::Approx(id * 10));
+        CHECK(b.term(row) == (id == 12 ? 1.0 : 0.0));
+        CHECK(b.trunc(row) == (id == 3 ? 1.0 : 0.0));
+      }
+    }
+  }
+  // a 3-transition episode overwrites the two oldest and wraps: ring 4 5 12 1 2 3 6? no —
+  // capacity 7 holds 11 12 1 2 3 then 4 5 (full), then 6 replaces 11
+  add(1, 4, false, false);
+  add(1, 5, false, false);
+  add(1, 6, false, true);
+  rb.commit(1);
+  CHECK(rb.size() == 7);
+  CHECK(rb.violation_share() == 0.0);  // the costly transition 11 was overwritten
+}

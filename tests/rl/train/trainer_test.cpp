@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "rl/algo/registry.hpp"
+#include "rl/train/fcsrl_trainer.hpp"
 #include "rl/train/off_policy.hpp"
 #include "sim/core/registry.hpp"
 
@@ -99,7 +100,7 @@ TEST_CASE("FDPI sampler: weights ≠ 1 only while the dual policy acts") {
 
 TEST_CASE("every off-policy algorithm trains end to end on a tiny budget with finite metrics") {
   for (const auto& info : algorithms()) {
-    if (is_on_policy(info.id)) continue;  // tests/rl/onpolicy
+    if (is_on_policy(info.id) || is_fcsrl(info.id)) continue;  // tests/rl/onpolicy, the FCSRL cases below
     CAPTURE(info.id);
     const auto rows = train(info.id, info.id == "sac" ? "Pendulum-v1" : "SafetyCarGoal1-v0", 1, 1000);
     REQUIRE(rows.size() >= 2);
@@ -111,4 +112,77 @@ TEST_CASE("every off-policy algorithm trains end to end on a tiny budget with fi
     }
     if (info.id.rfind("sac-fdpi", 0) == 0) CHECK(rows.back().dual_active > 0.5);
   }
+}
+
+namespace {
+std::vector<EvalRow> train_fcsrl(const std::string& env, int threads, long steps, double* lambda = nullptr) {
+  Settings s = algo_settings("fcsrl");
+  declare_fcsrl_trainer_settings(s);
+  s.set("hidden=16", "fcsrl");
+  s.set("z_dim=8", "fcsrl");
+  s.set("batch=16", "fcsrl");
+  s.set("warmup_episodes=2", "fcsrl");
+  s.set("num_envs=2", "fcsrl");
+  s.set("eval_every=1000", "fcsrl");
+  s.set("eval_episodes=1", "fcsrl");
+  s.set("steps=" + std::to_string(steps), "fcsrl");
+  s.set("threads=" + std::to_string(threads), "fcsrl");
+  const auto& spec = fdpi::sim::find_env(env)->spec;
+  Fcsrl<float> a(spec.obs_dim, spec.act_dim, s, 5);
+  FcsrlTrainer t(env, a, s, 9);
+  std::vector<EvalRow> rows;
+  t.run([&](const EvalRow& r) { rows.push_back(r); }, nullptr);
+  if (lambda) *lambda = a.lambda();
+  return rows;
+}
+}  // namespace
+
+TEST_CASE("FCSRL trains end to end: warm-up, action repeat, updates, PID; identical with 1 and 2 threads") {
+  // Circle episodes are 500 steps = 125 repeated actions: 2 warm-up episodes on 2 envs
+  // take 1000 steps, then one update per 16 vector steps (32 transitions)
+  double lambda = -1;
+  const auto a = train_fcsrl("SafetyPointCircle1-v0", 1, 3000, &lambda);
+  const auto b = train_fcsrl("SafetyPointCircle1-v0", 2, 3000);
+  REQUIRE(a.size() == 3);
+  CHECK(a[0].steps == 1000);
+  CHECK(a[0].updates == 0);  // still warming up at 1000 steps
+  CHECK(a.back().steps == 3000);
+  // 2000 steps after the warm-up = 250 vector steps of 2 envs: 500 transitions, 15 updates
+  // of 32 (the last 20 transitions are short of one)
+  CHECK(a.back().updates == 15);
+  CHECK(a.back().ep_len == 500);
+  CHECK(a.back().violation_share > 0);  // Circle's random starts leave the safe band
+  CHECK(lambda > 0);  // the PID saw episode costs above 0
+  for (const auto& [name, v] : a.back().metrics) {
+    CAPTURE(name);
+    CHECK(std::isfinite(v));
+  }
+  REQUIRE(a.size() == b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    CHECK(a[i].ep_ret == b[i].ep_ret);
+    CHECK(a[i].ep_cost == b[i].ep_cost);
+    for (size_t k = 0; k < a[i].metrics.size(); ++k) CHECK(a[i].metrics[k].second == b[i].metrics[k].second);
+  }
+}
+
+TEST_CASE("FCSRL's MeanStd normaliser: batch-merged moments from a 1e-4 prior, clip ±50") {
+  MeanStdNormalizer n(2);
+  const float x1[4] = {1, 10, 3, 10};  // rows (1, 10), (3, 10)
+  n.update(x1, 2);
+  const double tot = 2.0001, mean0 = 2 * 2 / tot, mean1 = 10 * 2 / tot;
+  const double var0 = (1e-4 * 1 + 1.0 * 2 + 4 * 1e-4 * 2 / tot) / tot;   // batch var 1
+  const double var1 = (1e-4 * 1 + 0.0 * 2 + 100 * 1e-4 * 2 / tot) / tot;  // batch var 0
+  CHECK(n.mean(0) == doctest::Approx(mean0).epsilon(1e-12));
+  CHECK(n.var(0) == doctest::Approx(var0).epsilon(1e-12));
+  CHECK(n.var(1) == doctest::Approx(var1).epsilon(1e-12));
+  const float x2[2] = {7, 0};
+  n.update(x2, 1);  // a one-row batch: variance 0
+  const double t2 = tot + 1, d0 = 7 - mean0;
+  const double mean0b = mean0 + d0 / t2, var0b = (var0 * tot + d0 * d0 * tot / t2) / t2;
+  CHECK(n.mean(0) == doctest::Approx(mean0b).epsilon(1e-12));
+  CHECK(n.var(0) == doctest::Approx(var0b).epsilon(1e-12));
+  double v[2] = {2.5, 1e9};
+  n.apply(v, 1);
+  CHECK(v[0] == doctest::Approx((2.5 - mean0b) / std::sqrt(var0b)).epsilon(1e-12));
+  CHECK(v[1] == 50.0);
 }

@@ -7,6 +7,7 @@
 #include "sim/core/registry.hpp"
 #include "sim/core/rng.hpp"
 #include "sim/core/vec_env.hpp"
+#include "sim/nav/scripted.hpp"
 
 using namespace fdpi::sim;
 
@@ -121,4 +122,57 @@ TEST_CASE("Rng: uniform in [0, 1), normal with mean 0 and variance 1") {
   }
   CHECK(m / n == doctest::Approx(0.0).epsilon(0.01));
   CHECK(s2 / n == doctest::Approx(1.0).epsilon(0.01));
+}
+
+TEST_CASE("action repeat: sums of k env steps, goal flag kept, stops at the episode end") {
+  // SafetyPointGoal1: the repeated step equals k steps of a standalone env with the same
+  // stream; Circle (500 steps) ends inside a repeat of 3 after 2 of them (500 = 3·166 + 2)
+  for (const char* id : {"SafetyPointGoal1-v0", "SafetyPointCircle1-v0"}) {
+    const int k = 3;
+    auto ref = make_env(id);
+    ref->seed(derive_seed(42, 0));
+    const EnvSpec& spec = ref->spec();
+    std::vector<float> obs(spec.obs_dim);
+    ref->reset(obs.data());
+    VecEnv v(id, 1, 42, 1);
+    v.set_action_repeat(k);
+    v.reset();
+    const auto a = actions(200, 1, spec.act_dim);
+    // Goal: the scripted goal seeker (so that goals are reached), Circle: random actions
+    const bool seek = std::string(id) == "SafetyPointGoal1-v0";
+    const nav::ScriptedPolicy seeker(dynamic_cast<const nav::NavEnv&>(*ref), false);
+    std::vector<float> su(spec.act_dim);
+    int ended = 0, goals = 0;
+    for (int t = 0; t < 200 && !ended; ++t) {
+      if (seek) seeker.act(obs.data(), su.data());
+      const float* u = seek ? su.data() : &a[size_t(t) * spec.act_dim];
+      float r = 0, c = 0;
+      bool g = false, done = false;
+      int sub = 0;
+      for (int j = 0; j < k && !done; ++j, ++sub) {
+        const StepResult s = ref->step(u, obs.data());
+        r += s.reward;
+        c += s.cost;
+        g = g || s.goal_met;
+        done = s.terminated || s.truncated;
+      }
+      v.step(u);
+      CHECK(v.rewards()[0] == doctest::Approx(r).epsilon(1e-6));
+      CHECK(v.costs()[0] == c);
+      CHECK(v.goal_met(0) == g);
+      CHECK(v.substeps(0) == sub);
+      CHECK(v.done(0) == done);
+      ended += done;
+      goals += g;
+      if (!done) CHECK(std::memcmp(v.obs(), obs.data(), sizeof(float) * obs.size()) == 0);
+    }
+    if (seek) CHECK(goals >= 2);  // the flag is seen, not only its absence
+    if (!seek) {
+      CHECK(ended == 1);  // step 167 of the repeated env: 166·3 + 2 = 500
+      CHECK(v.truncated(0));
+      CHECK(v.substeps(0) == 2);
+    }
+  }
+  VecEnv v("SafetyPointGoal1-v0", 1, 1, 1);
+  CHECK_THROWS_AS(v.set_action_repeat(0), std::invalid_argument);
 }
