@@ -96,5 +96,22 @@ expect run-onpol-unknown "unknown setting 'warmup' for cpo"
 check run-onpol-noep 3 "$FDPI" run --algo ppo-lag --env SafetyPointGoal1-v0 --steps 1000 --set steps_per_epoch=500 --out "$tmp/e3"
 expect run-onpol-noep "no episode finished"
 grep -q '"status": "failed"' "$tmp/e3/status.json" || { echo "FAIL run-onpol-noep: not marked failed"; fail=1; }
+# FCSRL: its own trainer, the same run folder; deterministic; bad settings refused; NaN stops it
+fsmall="--set hidden=32 --set z_dim=16 --set batch=64 --set eval_every=10000 --set eval_episodes=1"
+check run-fcsrl 0 "$FDPI" run --algo fcsrl --env SafetyPointGoal1-v0 --steps 20000 --seed 3 --out "$tmp/f1" $fsmall
+grep -q '"status": "finished"' "$tmp/f1/status.json" || { echo "FAIL run-fcsrl: not finished"; fail=1; }
+[ "$(wc -l < "$tmp/f1/progress.csv")" -eq 3 ] || { echo "FAIL run-fcsrl: expected 2 rows"; fail=1; }
+head -1 "$tmp/f1/progress.csv" | grep -q "Loss/encoder_feasibility" || { echo "FAIL run-fcsrl: no encoder loss column"; fail=1; }
+check run-fcsrl2 0 "$FDPI" run --algo fcsrl --env SafetyPointGoal1-v0 --steps 20000 --seed 3 --out "$tmp/f2" $fsmall
+cut -d, -f1-6,9- "$tmp/f1/progress.csv" > "$tmp/q1"; cut -d, -f1-6,9- "$tmp/f2/progress.csv" > "$tmp/q2"
+cmp -s "$tmp/q1" "$tmp/q2" || { echo "FAIL run-fcsrl: not deterministic"; diff "$tmp/q1" "$tmp/q2" | head; fail=1; }
+check run-fcsrl-bad 2 "$FDPI" run --algo fcsrl --env SafetyPointGoal1-v0 --set unroll=0 --out "$tmp/f3"
+expect run-fcsrl-bad "unroll >= 1"
+check run-fcsrl-repeat 2 "$FDPI" run --algo fcsrl --env SafetyPointGoal1-v0 --set action_repeat=0 --out "$tmp/f4"
+expect run-fcsrl-repeat "action_repeat"
+check run-fcsrl-nan 3 "$FDPI" run --algo fcsrl --env SafetyPointGoal1-v0 --steps 20000 --out "$tmp/f5" $fsmall \
+  --set lr_critic=1e30
+expect run-fcsrl-nan "is not finite at update"
+grep -q '"status": "failed"' "$tmp/f5/status.json" || { echo "FAIL run-fcsrl-nan: not marked failed"; fail=1; }
 if [ $fail -eq 0 ]; then echo "cli: all checks passed"; fi
 exit $fail
