@@ -126,7 +126,7 @@ if(FDPI_BENCH)
   add_executable(bench_env bench/bench_env.cpp)
   target_link_libraries(bench_env PRIVATE fdpi_sim benchmark::benchmark)
   add_executable(bench_update bench/bench_update.cpp)
-  target_link_libraries(bench_update PRIVATE fdpi_rl benchmark::benchmark)
+  target_link_libraries(bench_update PRIVATE fdpi_rl fdpi_sim benchmark::benchmark)
 endif()
 
 # ---- calibration tool against the original MuJoCo models (optional) ---------

@@ -1,12 +1,18 @@
 // Update throughput per algorithm at the paper's shapes (batch 256, 2×256 ReLU):
-// obs 60 / act 2 (PointGoal1) and obs 17 / act 6 (HalfCheetah), 1 and 2 threads.
+// obs 60 / act 2 (PointGoal1) and obs 17 / act 6 (HalfCheetah), 1 and 2 threads; FCSRL's
+// update at its defaults; on-policy epochs (rollout + update) and FCSRL's training loop
+// in env steps/s.
 // Counters: updates/s and the achieved GEMM GFLOP/s (FLOPs counted by the networks).
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
 #include <Eigen/Core>
+#include <chrono>
 
 #include "rl/algo/registry.hpp"
+#include "rl/train/fcsrl_trainer.hpp"
+#include "rl/train/on_policy.hpp"
+#include "sim/core/registry.hpp"
 #include "sim/core/rng.hpp"
 
 namespace {
@@ -41,8 +47,100 @@ void BM_Update(benchmark::State& state, const std::string& algo, int obs, int ac
   state.counters["GFLOP/update"] = fdpi::rl::nn::g_gemm_flops * 1e-9 / double(state.iterations());
 }
 
+// FCSRL at its defaults: batch 256 windows of 10, 2×256 LayerNorm/SiLU blocks, z 64; its
+// update is single-threaded (the encoder, critic and actor steps depend on each other)
+void BM_FcsrlUpdate(benchmark::State& state, int obs, int act) {
+  Eigen::setNbThreads(1);
+  fdpi::rl::Settings s = fdpi::rl::algo_settings("fcsrl");
+  fdpi::rl::Fcsrl<float> a(obs, act, s, 1);
+  fdpi::rl::EpisodeReplay buf(8192, obs, act, 1, 300, 3);
+  fdpi::sim::Rng r(4);
+  std::vector<float> x(obs), u(act), x2(obs);
+  for (int k = 0; k < 8000; ++k) {
+    for (auto& v : x) v = float(r.uniform(-1, 1));
+    for (auto& v : x2) v = float(r.uniform(-1, 1));
+    for (auto& v : u) v = float(r.uniform(-1, 1));
+    buf.add(0, x.data(), u.data(), x2.data(), float(r.uniform()), r.uniform() < 0.3 ? 1.f : 0.f, false, k % 250 == 249);
+    if (k % 250 == 249) buf.commit(0);
+  }
+  fdpi::rl::SeqBatch<float> b;
+  fdpi::rl::Metrics m;
+  for (int k = 0; k < 2; ++k) buf.sample(256, a.window(), b), a.update(b, m);  // sizes the workspaces
+  fdpi::rl::nn::g_gemm_flops = 0;
+  for (auto _ : state) {
+    buf.sample(256, a.window(), b);
+    a.update(b, m);
+  }
+  state.counters["updates/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["GFLOP/s"] = benchmark::Counter(fdpi::rl::nn::g_gemm_flops * 1e-9, benchmark::Counter::kIsRate);
+  state.counters["GFLOP/update"] = fdpi::rl::nn::g_gemm_flops * 1e-9 / double(state.iterations());
+}
+
+// On-policy epoch throughput: one iteration = one fresh epoch on the env (its rollout and
+// its update), env steps/s including both; the paper's 4000-step epochs and OmniSafe's 20,000
+void BM_Epoch(benchmark::State& state, const std::string& algo, const std::string& env) {
+  Eigen::setNbThreads(1);
+  const long epoch = state.range(0);
+  fdpi::rl::Settings s = fdpi::rl::algo_settings(algo);
+  s.set("steps=" + std::to_string(epoch), algo);
+  s.set("steps_per_epoch=" + std::to_string(epoch), algo);
+  const auto& spec = fdpi::sim::find_env(env)->spec;
+  uint64_t seed = 0;
+  for (auto _ : state) {
+    auto a = fdpi::rl::make_on_policy_algorithm(algo, spec.obs_dim, spec.act_dim, s, ++seed);
+    fdpi::rl::OnPolicyTrainer t(env, *a, s, seed);
+    t.run([](const fdpi::rl::EpochRow&) {});
+  }
+  state.counters["env_steps/s"] = benchmark::Counter(double(state.iterations()) * double(epoch), benchmark::Counter::kIsRate);
+}
+
+// FCSRL end to end (collection with action repeat, its gradient steps, the evaluation
+// skipped): env steps/s after the warm-up; one iteration = 32,000 learning env steps
+void BM_FcsrlTrain(benchmark::State& state, const std::string& env) {
+  Eigen::setNbThreads(1);
+  fdpi::rl::Settings s = fdpi::rl::algo_settings("fcsrl");
+  fdpi::rl::declare_fcsrl_trainer_settings(s);
+  const auto& spec = fdpi::sim::find_env(env)->spec;
+  const long warm = long(16 / 8) * spec.max_steps * 8, learn = 32000;  // 16 episodes on 8 envs
+  s.set("steps=" + std::to_string(warm + learn), "fcsrl");
+  s.set("eval_every=1e9", "fcsrl");
+  s.set("eval_episodes=1", "fcsrl");
+  double secs = 0;
+  for (auto _ : state) {
+    fdpi::rl::Fcsrl<float> a(spec.obs_dim, spec.act_dim, s, 1);
+    fdpi::rl::FcsrlTrainer t(env, a, s, 1);
+    double warm_end = 0, end = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    t.run([&](const fdpi::rl::EvalRow&) { end = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); },
+          [&](long steps) {
+            if (steps <= warm) warm_end = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          });
+    secs += end - warm_end;
+    state.SetIterationTime(end - warm_end);
+  }
+  state.counters["env_steps/s"] = double(state.iterations()) * double(learn) / secs;
+}
+
 const bool registered = [] {
-  for (const auto& info : fdpi::rl::algorithms())
+  for (const char* algo : {"ppo-lag", "cpo"})
+    benchmark::RegisterBenchmark((std::string("Epoch/") + algo + "/SafetyPointGoal1-v0").c_str(), BM_Epoch, algo,
+                                 "SafetyPointGoal1-v0")
+        ->ArgName("steps")
+        ->Arg(4000)
+        ->Arg(20000)
+        ->UseRealTime()
+        ->Unit(benchmark::kSecond);
+  benchmark::RegisterBenchmark("Train/fcsrl/SafetyPointGoal1-v0", BM_FcsrlTrain, "SafetyPointGoal1-v0")
+      ->UseManualTime()
+      ->Iterations(1)
+      ->Unit(benchmark::kSecond);
+  for (auto [obs, act] : {std::pair{60, 2}, std::pair{17, 6}})
+    benchmark::RegisterBenchmark(("Update/fcsrl/obs" + std::to_string(obs) + "_act" + std::to_string(act)).c_str(),
+                                 BM_FcsrlUpdate, obs, act)
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond);
+  for (const auto& info : fdpi::rl::algorithms()) {
+    if (fdpi::rl::is_on_policy(info.id) || fdpi::rl::is_fcsrl(info.id)) continue;  // above
     for (auto [obs, act] : {std::pair{60, 2}, std::pair{17, 6}})
       benchmark::RegisterBenchmark(("Update/" + info.id + "/obs" + std::to_string(obs) + "_act" + std::to_string(act)).c_str(),
                                    BM_Update, info.id, obs, act)
@@ -51,6 +149,7 @@ const bool registered = [] {
           ->Arg(2)
           ->UseRealTime()
           ->Unit(benchmark::kMillisecond);
+  }
   return true;
 }();
 
