@@ -47,11 +47,14 @@ void BM_Update(benchmark::State& state, const std::string& algo, int obs, int ac
   state.counters["GFLOP/update"] = fdpi::rl::nn::g_gemm_flops * 1e-9 / double(state.iterations());
 }
 
-// FCSRL at its defaults: batch 256 windows of 10, 2×256 LayerNorm/SiLU blocks, z 64; its
-// update is single-threaded (the encoder, critic and actor steps depend on each other)
+// FCSRL at its defaults: batch 256 windows of 10, 2×256 LayerNorm/SiLU blocks, z 64; with
+// 2 threads the encoder and the four critics (and the target critics) run side by side
 void BM_FcsrlUpdate(benchmark::State& state, int obs, int act) {
   Eigen::setNbThreads(1);
+  const int threads = int(state.range(0));
+  omp_set_num_threads(threads);
   fdpi::rl::Settings s = fdpi::rl::algo_settings("fcsrl");
+  s.set("threads=" + std::to_string(threads), "fcsrl");
   fdpi::rl::Fcsrl<float> a(obs, act, s, 1);
   fdpi::rl::EpisodeReplay buf(8192, obs, act, 1, 300, 3);
   fdpi::sim::Rng r(4);
@@ -137,6 +140,9 @@ const bool registered = [] {
   for (auto [obs, act] : {std::pair{60, 2}, std::pair{17, 6}})
     benchmark::RegisterBenchmark(("Update/fcsrl/obs" + std::to_string(obs) + "_act" + std::to_string(act)).c_str(),
                                  BM_FcsrlUpdate, obs, act)
+        ->ArgName("threads")
+        ->Arg(1)
+        ->Arg(2)
         ->UseRealTime()
         ->Unit(benchmark::kMillisecond);
   for (const auto& info : fdpi::rl::algorithms()) {

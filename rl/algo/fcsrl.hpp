@@ -70,7 +70,7 @@ inline Settings fcsrl_settings() {
       .def("kd", 0.01, "PID K_D")
       .def("lambda_max", 0.75, "multiplier cap")
       .def("lambda_by_q", 0, "1: drive λ by the actor's mean Q_c instead of the episode cost")
-      .def("threads", 1, "threads for the env steps");
+      .def("threads", 1, "threads for the env steps and for the independent networks of an update");
   return s;
 }
 
@@ -136,7 +136,7 @@ class Fcsrl {
         N_(std::max(nstep_, H_)), delay_(std::max(1, s.integer("actor_delay"))), gamma_(s["gamma"]),
         tau_(s["tau"]), policy_noise_(s["policy_noise"]), noise_clip_(s["noise_clip"]),
         feas_discount_(s["feas_discount"]), dyn_coef_(s["dyn_coef"]), feas_coef_(s["feas_coef"]),
-        explore_(s["explore_noise"]), train_heads_(s.flag("train_heads")), by_q_(s.flag("lambda_by_q")),
+        explore_(s["explore_noise"]), threads_(std::max(1, s.integer("threads"))), train_heads_(s.flag("train_heads")), by_q_(s.flag("lambda_by_q")),
         cost_limit_(s["cost_limit"]), hidden_(2, s.integer("hidden")), twohot_(s.integer("buckets"), s["bucket_low"], s["bucket_high"]),
         enc_(obs_dim, act_dim, z_, hidden_, s["lr_encoder"]), enc_t_(obs_dim, act_dim, z_, hidden_, s["lr_encoder"]),
         head_(nn::ln_sizes(z_, hidden_, s.integer("buckets")), s["lr_encoder"]),
@@ -274,11 +274,14 @@ class Fcsrl {
     fixed_zsa_ = zsa3.topRows(B);
     zsa_r_ = zsa3.middleRows(B, B);
     zsa_c_ = zsa3.bottomRows(B);
-    // min over the target reward ensemble, max over the target cost ensemble
-    vr_ = qr_t_[0].forward(xq_, ar_, zq_, zsa_r_);
-    vr_ = vr_.cwiseMin(qr_t_[1].forward(xq_, ar_, zq_, zsa_r_));
-    vc_ = qc_t_[0].forward(xq_, ac_, zq_, zsa_c_);
-    vc_ = vc_.cwiseMax(qc_t_[1].forward(xq_, ac_, zq_, zsa_c_));
+    // min over the target reward ensemble, max over the target cost ensemble (the four
+    // target critics in parallel)
+    const Mat* tv[4];
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
+    for (int k = 0; k < 4; ++k)
+      tv[k] = k < 2 ? &qr_t_[k].forward(xq_, ar_, zq_, zsa_r_) : &qc_t_[k - 2].forward(xq_, ac_, zq_, zsa_c_);
+    vr_ = tv[0]->cwiseMin(*tv[1]);
+    vc_ = tv[2]->cwiseMax(*tv[3]);
     yr_.resize(B);
     yc_.resize(B);
     for (int i = 0; i < B; ++i) {
@@ -377,25 +380,31 @@ class Fcsrl {
     return loss;
   }
 
-  // ---- critic losses of one ensemble (after targets()); with grad, dL/dθ of each member -
+  // ---- critic losses (after targets()) -----------------------------------------------
+  // one member's part mean_B (Q_k − y)²; with grad, dL/dθ of that member
+  double member_loss(nn::EncodedCritic<S>& q, const V& y, const SeqBatch<S>& b, bool grad) {
+    const int B = b.B;
+    const Mat& v = q.forward(b.x, b.u.topRows(B), fixed_zs_, fixed_zsa_);
+    Mat& dq = q.scratch;
+    dq.resize(B, 1);
+    double loss = 0;
+    for (int i = 0; i < B; ++i) {
+      const double e = double(v(i, 0)) - double(y(i));
+      loss += e * e / B;
+      dq(i, 0) = S(2 * e / B);
+    }
+    if (grad) {
+      q.zero_grad();
+      q.backward(dq, true, nullptr, nullptr);
+    }
+    return loss;
+  }
+  // L = mean_B Σ_k (Q_k − y)² of the reward (or cost) ensemble
   double critic_loss(const SeqBatch<S>& b, bool cost, bool grad) {
     auto& qs = cost ? qc_ : qr_;
     const V& y = cost ? yc_ : yr_;
-    const int B = b.B;
     double loss = 0;
-    for (auto& q : qs) {
-      const Mat& v = q.forward(b.x, b.u.topRows(B), fixed_zs_, fixed_zsa_);
-      dq_.resize(B, 1);
-      for (int i = 0; i < B; ++i) {
-        const double e = double(v(i, 0)) - double(y(i));
-        loss += e * e / B;
-        dq_(i, 0) = S(2 * e / B);
-      }
-      if (grad) {
-        q.zero_grad();
-        q.backward(dq_, true, nullptr, nullptr);
-      }
-    }
+    for (auto& q : qs) loss += member_loss(q, y, b, grad);
     return loss;
   }
 
@@ -407,23 +416,29 @@ class Fcsrl {
     const Mat& zsa = enc_t_.zsa(fixed_zs_, apol_, 1);
     zsa_pi_ = zsa;
     const double l = pid_.lambda;
-    double qr = 0, qc = 0;
-    du_.setZero(B, ad_);
-    dzsa_.setZero(B, z_);
+    double means[4];
+    // the four critics are independent networks: in parallel, summed in a fixed order
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
     for (int k = 0; k < 4; ++k) {
       nn::EncodedCritic<S>& q = k < 2 ? qr_[k] : qc_[k - 2];
       const Mat& v = q.forward(b.x, apol_, fixed_zs_, zsa_pi_);
-      (k < 2 ? qr : qc) += double(v.sum()) / (2.0 * B);
+      means[k] = double(v.sum()) / (2.0 * B);
       if (!grad) continue;
-      dq_.setConstant(B, 1, S(k < 2 ? -1.0 / (2.0 * B) : l / (2.0 * B)));
-      q.backward(dq_, false, &duk_, &dzk_);
-      du_ += duk_;
-      dzsa_ += dzk_;
+      q.scratch.setConstant(B, 1, S(k < 2 ? -1.0 / (2.0 * B) : l / (2.0 * B)));
+      q.backward(q.scratch, false, &q.du, &q.dzsa);
     }
+    const double qr = means[0] + means[1], qc = means[2] + means[3];
     qr_mean_ = qr;
     last_qc_ = qc;
     const double loss = -(qr - l * qc);
     if (!grad) return loss;
+    du_.setZero(B, ad_);
+    dzsa_.setZero(B, z_);
+    for (int k = 0; k < 4; ++k) {
+      nn::EncodedCritic<S>& q = k < 2 ? qr_[k] : qc_[k - 2];
+      du_ += q.du;
+      dzsa_ += q.dzsa;
+    }
     enc_t_.zsa_net.net.backward(dzsa_, &din_, 1, false);
     du_ += din_.rightCols(ad_);
     actor_.zero_grad();
@@ -434,14 +449,23 @@ class Fcsrl {
   // one gradient step on a batch of windows (observations normalised)
   void update(const SeqBatch<S>& b, Metrics& m) {
     targets(b);
-    const double lenc = encoder_loss(b, true);
-    enc_.zs_net.step();
-    enc_.zsa_net.step();
-    if (train_heads_) post_.step(), proj_.step(), head_.step();
-    const double lr = critic_loss(b, false, true);
-    for (auto& q : qr_) q.step();
-    const double lc = critic_loss(b, true, true);
-    for (auto& q : qc_) q.step();
+    // the encoder and the four critics are independent given the targets (the critics read
+    // the fixed encoder only): five tasks on the update's threads
+    double l[5];
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_) if (threads_ > 1)
+    for (int k = 0; k < 5; ++k) {
+      if (k == 0) {
+        l[0] = encoder_loss(b, true);
+        enc_.zs_net.step();
+        enc_.zsa_net.step();
+        if (train_heads_) post_.step(), proj_.step(), head_.step();
+      } else {
+        nn::EncodedCritic<S>& q = k < 3 ? qr_[k - 1] : qc_[k - 3];
+        l[k] = member_loss(q, k < 3 ? yr_ : yc_, b, true);
+        q.step();
+      }
+    }
+    const double lenc = l[0], lr = l[1] + l[2], lc = l[3] + l[4];
     if (count_ % delay_ == 0) {
       lpi_ = actor_loss(b, true);
       actor_.step();
@@ -509,6 +533,7 @@ class Fcsrl {
  private:
   int od_, ad_, z_, H_, nstep_, N_, delay_;
   double gamma_, tau_, policy_noise_, noise_clip_, feas_discount_, dyn_coef_, feas_coef_, explore_;
+  int threads_;
   bool train_heads_, by_q_;
   double cost_limit_;
   std::vector<int> hidden_;
@@ -527,7 +552,7 @@ class Fcsrl {
   std::vector<double> scores_;
   V ret_r_, ret_c_, qfac_, ffac_, fboot_, mask_, yr_, yc_, feas_y_;
   Mat xt_, zt_, fixed_zs_, fixed_zsa_, dyn_t_, xq_, zq_, ar_, ac_, zin_, uin_, zsa_r_, zsa_c_, vr_, vc_;
-  Mat zall_, dp_, dp1_, dlogits_, dz_, dzh_, g_, din_, dq_, apol_, zsa_pi_, du_, dzsa_, duk_, dzk_;
+  Mat zall_, dp_, dp1_, dlogits_, dz_, dzh_, g_, din_, apol_, zsa_pi_, du_, dzsa_;
 };
 
 }  // namespace fdpi::rl

@@ -171,6 +171,7 @@ struct EncodedCritic {
   PerRows<Buf> buf;
   Buf* cur = nullptr;
   int obs, act, h0;
+  Mat<S> scratch, du, dzsa;  // the losses' per-member dL/dQ, dL/du, dL/dz_sa (parallel members)
 
   EncodedCritic(int obs_dim, int act_dim, int z, const std::vector<int>& hidden, double lr)
       : l0({obs_dim + act_dim, hidden.front()}, lr), net(ln_sizes(hidden.front() + 2 * z, hidden, 1), lr),

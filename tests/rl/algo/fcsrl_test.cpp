@@ -307,6 +307,13 @@ TEST_CASE("FCSRL update: same seed and batch give bit-identical parameters") {
   auto pa = a.parameters(), pc = c.parameters();
   REQUIRE(pa.size() == pc.size());
   for (size_t k = 0; k < pa.size(); ++k) CHECK(*pa[k].second == *pc[k].second);
+  // and with the update's independent networks on two threads
+  Settings s2 = small();
+  s2.set("threads=2", "test");
+  Fcsrl<double> t2(kObs, kAct, s2, 15);
+  for (int k = 0; k < 4; ++k) t2.update(b, m);
+  auto p2 = t2.parameters();
+  for (size_t k = 0; k < pa.size(); ++k) CHECK(*pa[k].second == *p2[k].second);
   // the targets follow at 0.2·τ (encoder) and τ (actor, critics), every actor_delay updates
   Fcsrl<double> d(kObs, kAct, small(), 15);
   const auto enc0 = d.fixed_encoder().zs_net.net.params();
