@@ -105,9 +105,7 @@ class LnMlp {
         nh.row(i) = (z.row(i).array() - mu) * rs(i);
       }
       Mat<S>& y = w.y[l];
-      y = nh;
-      y.array().rowwise() *= gain(l).array();
-      y.rowwise() += shift(l);
+      y = ((nh.array().rowwise() * gain(l).array()).rowwise() + shift(l).array()).matrix();
       Mat<S>& sg = w.sg[l];
       sg = (S(1) / (S(1) + (-y.array()).exp())).matrix();
       w.h[l] = (y.array() * sg.array()).matrix();
