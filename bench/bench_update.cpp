@@ -103,6 +103,7 @@ void BM_FcsrlTrain(benchmark::State& state, const std::string& env) {
   Eigen::setNbThreads(1);
   fdpi::rl::Settings s = fdpi::rl::algo_settings("fcsrl");
   fdpi::rl::declare_fcsrl_trainer_settings(s);
+  s.set("threads=" + std::to_string(state.range(0)), "fcsrl");
   const auto& spec = fdpi::sim::find_env(env)->spec;
   const long warm = long(16 / 8) * spec.max_steps * 8, learn = 32000;  // 16 episodes on 8 envs
   s.set("steps=" + std::to_string(warm + learn), "fcsrl");
@@ -134,6 +135,9 @@ const bool registered = [] {
         ->UseRealTime()
         ->Unit(benchmark::kSecond);
   benchmark::RegisterBenchmark("Train/fcsrl/SafetyPointGoal1-v0", BM_FcsrlTrain, "SafetyPointGoal1-v0")
+      ->ArgName("threads")
+      ->Arg(1)
+      ->Arg(2)
       ->UseManualTime()
       ->Iterations(1)
       ->Unit(benchmark::kSecond);
