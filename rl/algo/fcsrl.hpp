@@ -132,18 +132,18 @@ class Fcsrl {
   using V = Eigen::Matrix<S, Eigen::Dynamic, 1>;
 
   Fcsrl(int obs_dim, int act_dim, const Settings& s, uint64_t seed)
-      : od_(obs_dim), ad_(act_dim), z_(s.integer("z_dim")), H_(s.integer("unroll")), nstep_(s.integer("nstep")),
+      : od_(obs_dim), ad_(act_dim), z_((validate(s), s.integer("z_dim"))), H_(s.integer("unroll")), nstep_(s.integer("nstep")),
         N_(std::max(nstep_, H_)), delay_(std::max(1, s.integer("actor_delay"))), gamma_(s["gamma"]),
         tau_(s["tau"]), policy_noise_(s["policy_noise"]), noise_clip_(s["noise_clip"]),
         feas_discount_(s["feas_discount"]), dyn_coef_(s["dyn_coef"]), feas_coef_(s["feas_coef"]),
-        explore_(s["explore_noise"]), threads_(std::max(1, s.integer("threads"))), train_heads_(s.flag("train_heads")), by_q_(s.flag("lambda_by_q")),
-        cost_limit_(s["cost_limit"]), hidden_(2, s.integer("hidden")), twohot_(s.integer("buckets"), s["bucket_low"], s["bucket_high"]),
+        explore_(s["explore_noise"]), threads_(std::max(1, s.integer("threads"))),
+        train_heads_(s.flag("train_heads")), by_q_(s.flag("lambda_by_q")), cost_limit_(s["cost_limit"]),
+        hidden_(2, s.integer("hidden")), twohot_(s.integer("buckets"), s["bucket_low"], s["bucket_high"]),
         enc_(obs_dim, act_dim, z_, hidden_, s["lr_encoder"]), enc_t_(obs_dim, act_dim, z_, hidden_, s["lr_encoder"]),
         head_(nn::ln_sizes(z_, hidden_, s.integer("buckets")), s["lr_encoder"]),
         proj_(nn::ln_sizes(z_, hidden_, z_ / 2), s["lr_encoder"]), post_({z_ / 2, z_ / 2}, s["lr_encoder"], false),
         actor_(obs_dim, act_dim, z_, hidden_, s["lr_actor"]), actor_t_(obs_dim, act_dim, z_, hidden_, s["lr_actor"]),
         pid_(s["kp"], s["ki"], s["kd"], s["lambda_max"], s["lambda0"]), rng_(seed) {
-    validate(s);
     for (int k = 0; k < 2; ++k) {
       qr_.emplace_back(obs_dim, act_dim, z_, hidden_, s["lr_critic"]);
       qc_.emplace_back(obs_dim, act_dim, z_, hidden_, s["lr_critic"]);

@@ -326,3 +326,14 @@ TEST_CASE("FCSRL update: same seed and batch give bit-identical parameters") {
   d.update(b, m);  // update 1: no sync
   CHECK(d.fixed_encoder().zs_net.net.params() == after0);
 }
+
+TEST_CASE("FCSRL refuses settings it cannot run with, before building anything") {
+  for (const char* bad : {"z_dim=0", "unroll=0", "nstep=0", "buckets=1", "bucket_high=-3", "actor_delay=0"}) {
+    CAPTURE(bad);
+    Settings s = small();
+    s.set(bad, "test");
+    CHECK_THROWS_WITH_AS(Fcsrl<double>(kObs, kAct, s, 1), doctest::Contains("fcsrl: needs"), UnknownSetting);
+  }
+  Settings s = small(1, 1);  // a window of one entry has no feasibility chain
+  CHECK_THROWS_AS(Fcsrl<double>(kObs, kAct, s, 1), UnknownSetting);
+}
