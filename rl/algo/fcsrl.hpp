@@ -28,7 +28,6 @@
 // reward critic's next value — is fixed in the fork and here).
 #pragma once
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
