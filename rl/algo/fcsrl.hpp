@@ -527,6 +527,7 @@ class Fcsrl {
   nn::Trained<S>& head() { return head_; }
   PidLagrangian& pid() { return pid_; }
   double last_dynamics_loss() const { return ldyn_; }
+  double last_actor_qc() const { return last_qc_; }
   double last_feasibility_loss() const { return lfeas_; }
 
  private:

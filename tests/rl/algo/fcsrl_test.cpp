@@ -337,3 +337,22 @@ TEST_CASE("FCSRL refuses settings it cannot run with, before building anything")
   Settings s = small(1, 1);  // a window of one entry has no feasibility chain
   CHECK_THROWS_AS(Fcsrl<double>(kObs, kAct, s, 1), UnknownSetting);
 }
+
+TEST_CASE("PID input: the episode cost by default, the actor's mean Q_c with lambda_by_q") {
+  const SeqBatch<double> b = windows(3, {"...", "...", "...", "...", "..."}, 18);
+  for (int by_q : {0, 1}) {
+    CAPTURE(by_q);
+    Settings s = small();
+    s.set("lambda_by_q=" + std::to_string(by_q), "test");
+    s.set("kp=1", "test");  // λ = clip(e, 0, 0.75) with K_I = K_D = 0
+    s.set("ki=0", "test");
+    s.set("kd=0", "test");
+    Fcsrl<double> a(kObs, kAct, s, 19);
+    a.targets(b);
+    a.actor_loss(b, false);
+    const double qc = a.last_actor_qc();
+    a.lagrange_update(0.3);  // cost limit 0: e = 0.3, or the mean Q_c
+    CHECK(a.lambda() == doctest::Approx(std::clamp(by_q ? qc : 0.3, 0.0, 0.75)));
+    CHECK(std::clamp(qc, 0.0, 0.75) != doctest::Approx(0.3));  // the two inputs are told apart
+  }
+}
