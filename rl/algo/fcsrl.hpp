@@ -367,8 +367,7 @@ class Fcsrl {
     head_.net.backward(dlogits_, &dzh_, 0, train_heads_);
     dz_ += dzh_;
     // back through the unroll, then z_s
-    enc_.zs_net.net.zero_grad();
-    enc_.zsa_net.net.zero_grad();
+    enc_.zero_grad();
     g_ = dz_.middleRows(HB - B, B);
     for (int h = H - 1; h >= 0; --h) {
       enc_.zsa_net.net.backward(g_, &din_, h);
@@ -455,8 +454,7 @@ class Fcsrl {
     for (int k = 0; k < 5; ++k) {
       if (k == 0) {
         l[0] = encoder_loss(b, true);
-        enc_.zs_net.step();
-        enc_.zsa_net.step();
+        enc_.step();
         if (train_heads_) post_.step(), proj_.step(), head_.step();
       } else {
         nn::EncodedCritic<S>& q = k < 3 ? qr_[k - 1] : qc_[k - 3];

@@ -7,6 +7,7 @@
 // learning on a batch alternate without reallocating); backward() refers to the last
 // forward. FCSRL clips no gradient; every block has plain Adam groups.
 #pragma once
+#include <array>
 #include <deque>
 #include <utility>
 #include <vector>
@@ -54,9 +55,35 @@ struct Trained {
   void step() { adam.step(net.params().data(), net.grads().data()); }
 };
 
+// the bookkeeping every FCSRL block shares over its two trained parts, listed by
+// D::parts() in initialisation order
+template <typename S, typename D>
+struct TwoParts {
+  void zero_grad() {
+    for (Trained<S>* t : self().parts()) t->net.zero_grad();
+  }
+  void step() {
+    for (Trained<S>* t : self().parts()) t->step();
+  }
+  void init(sim::Rng& rng) {
+    for (Trained<S>* t : self().parts()) t->net.init_torch_default(rng);
+  }
+  void copy_from(const D& o) {
+    const auto mine = self().parts(), theirs = o.parts();
+    for (size_t i = 0; i < mine.size(); ++i) mine[i]->net.params() = theirs[i]->net.params();
+  }
+  void polyak_from(const D& o, double tau) {
+    const auto mine = self().parts(), theirs = o.parts();
+    for (size_t i = 0; i < mine.size(); ++i) nn::polyak(mine[i]->net.params(), theirs[i]->net.params(), tau);
+  }
+
+ private:
+  D& self() { return static_cast<D&>(*this); }
+};
+
 // the state and state-action encoders
 template <typename S>
-struct Encoder {
+struct Encoder : TwoParts<S, Encoder<S>> {
   Trained<S> zs_net, zsa_net;
   struct Buf {
     AvgL1Norm<S> norm;
@@ -91,23 +118,13 @@ struct Encoder {
     in.rightCols(U.cols()) = U;
     return zsa_net.net.forward(in, tape);
   }
-  void init(sim::Rng& rng) {
-    zs_net.net.init_torch_default(rng);
-    zsa_net.net.init_torch_default(rng);
-  }
-  void copy_from(const Encoder& o) {
-    zs_net.net.params() = o.zs_net.net.params();
-    zsa_net.net.params() = o.zsa_net.net.params();
-  }
-  void polyak_from(const Encoder& o, double tau) {
-    nn::polyak(zs_net.net.params(), o.zs_net.net.params(), tau);
-    nn::polyak(zsa_net.net.params(), o.zsa_net.net.params(), tau);
-  }
+  std::array<Trained<S>*, 2> parts() { return {&zs_net, &zsa_net}; }
+  std::array<const Trained<S>*, 2> parts() const { return {&zs_net, &zsa_net}; }
 };
 
 // the deterministic encoded actor
 template <typename S>
-struct EncodedActor {
+struct EncodedActor : TwoParts<S, EncodedActor<S>> {
   Trained<S> l0, net;
   struct Buf {
     AvgL1Norm<S> norm;
@@ -138,31 +155,13 @@ struct EncodedActor {
     b.norm.backward(b.pre, b.din.leftCols(h0), b.dpre);
     l0.net.backward(b.dpre, nullptr);
   }
-  void zero_grad() {
-    l0.net.zero_grad();
-    net.net.zero_grad();
-  }
-  void step() {
-    l0.step();
-    net.step();
-  }
-  void init(sim::Rng& rng) {
-    l0.net.init_torch_default(rng);
-    net.net.init_torch_default(rng);
-  }
-  void copy_from(const EncodedActor& o) {
-    l0.net.params() = o.l0.net.params();
-    net.net.params() = o.net.net.params();
-  }
-  void polyak_from(const EncodedActor& o, double tau) {
-    nn::polyak(l0.net.params(), o.l0.net.params(), tau);
-    nn::polyak(net.net.params(), o.net.net.params(), tau);
-  }
+  std::array<Trained<S>*, 2> parts() { return {&l0, &net}; }
+  std::array<const Trained<S>*, 2> parts() const { return {&l0, &net}; }
 };
 
 // an encoded critic (one ensemble member)
 template <typename S>
-struct EncodedCritic {
+struct EncodedCritic : TwoParts<S, EncodedCritic<S>> {
   Trained<S> l0, net;
   struct Buf {
     AvgL1Norm<S> norm;
@@ -204,26 +203,8 @@ struct EncodedCritic {
       *dZsa = b.din.rightCols(z);
     }
   }
-  void zero_grad() {
-    l0.net.zero_grad();
-    net.net.zero_grad();
-  }
-  void step() {
-    l0.step();
-    net.step();
-  }
-  void init(sim::Rng& rng) {
-    l0.net.init_torch_default(rng);
-    net.net.init_torch_default(rng);
-  }
-  void copy_from(const EncodedCritic& o) {
-    l0.net.params() = o.l0.net.params();
-    net.net.params() = o.net.net.params();
-  }
-  void polyak_from(const EncodedCritic& o, double tau) {
-    nn::polyak(l0.net.params(), o.l0.net.params(), tau);
-    nn::polyak(net.net.params(), o.net.net.params(), tau);
-  }
+  std::array<Trained<S>*, 2> parts() { return {&l0, &net}; }
+  std::array<const Trained<S>*, 2> parts() const { return {&l0, &net}; }
 };
 
 }  // namespace fdpi::rl::nn

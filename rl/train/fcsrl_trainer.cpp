@@ -1,6 +1,7 @@
 #include "rl/train/fcsrl_trainer.hpp"
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -25,44 +26,17 @@ void declare_fcsrl_trainer_settings(Settings& s) {
 FcsrlTrainer::FcsrlTrainer(std::string env_id, Fcsrl<float>& algo, const Settings& settings, uint64_t seed)
     : env_id_(std::move(env_id)), algo_(algo), s_(settings), seed_(seed) {}
 
-namespace {
-void to_env_action(const sim::EnvSpec& spec, const float* u, float* a) {
-  for (int j = 0; j < spec.act_dim; ++j) a[j] = spec.act_low[j] + (u[j] + 1.f) * 0.5f * (spec.act_high[j] - spec.act_low[j]);
-}
-}  // namespace
-
 EvalRow FcsrlTrainer::evaluate(long steps, long updates, const MeanStdNormalizer& norm) {
-  EvalRow row;
-  row.steps = steps;
+  const int obs = sim::find_env(env_id_)->spec.obs_dim, act = sim::find_env(env_id_)->spec.act_dim;
+  nn::Mat<float> X(1, obs), U, eps = nn::Mat<float>::Zero(1, act);
+  EvalRow row = evaluate_policy(env_id_, seed_, steps, s_.integer("eval_episodes"), s_.integer("action_repeat"),
+                                [&](const float* x, float* u) {
+                                  std::copy(x, x + obs, X.data());
+                                  norm.apply(X.data(), 1);
+                                  algo_.act(X, eps, false, U);
+                                  std::copy(U.data(), U.data() + act, u);
+                                });
   row.updates = updates;
-  auto env = sim::make_env(env_id_);
-  const sim::EnvSpec& spec = env->spec();
-  env->seed(sim::derive_seed(seed_, 1000003 + uint64_t(steps)));
-  const int repeat = s_.integer("action_repeat");
-  nn::Mat<float> raw(1, spec.obs_dim), X(1, spec.obs_dim), U, eps = nn::Mat<float>::Zero(1, spec.act_dim);
-  std::vector<float> a(spec.act_dim);
-  const int n = s_.integer("eval_episodes");
-  for (int ep = 0; ep < n; ++ep) {
-    env->reset(raw.data());
-    double ret = 0, cost = 0;
-    int len = 0;
-    for (bool done = false; !done;) {
-      X = raw;
-      norm.apply(X.data(), 1);
-      algo_.act(X, eps, false, U);
-      to_env_action(spec, U.data(), a.data());
-      for (int k = 0; k < repeat && !done; ++k) {
-        const sim::StepResult r = env->step(a.data(), raw.data());
-        ret += r.reward;
-        cost += r.cost;
-        ++len;
-        done = r.terminated || r.truncated;
-      }
-    }
-    row.ep_ret += ret / n;
-    row.ep_cost += cost / n;
-    row.ep_len += double(len) / n;
-  }
   return row;
 }
 

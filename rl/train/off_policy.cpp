@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 
 #include "sim/core/registry.hpp"
@@ -28,34 +29,49 @@ OffPolicyTrainer::OffPolicyTrainer(std::string env_id, OffPolicyAlgorithm<float>
                                    uint64_t seed)
     : env_id_(std::move(env_id)), algo_(algo), s_(settings), seed_(seed) {}
 
-EvalRow OffPolicyTrainer::evaluate(long steps, long updates) {
+void to_env_action(const sim::EnvSpec& spec, const float* u, float* a) {
+  for (int j = 0; j < spec.act_dim; ++j) a[j] = spec.act_low[j] + (u[j] + 1.f) * 0.5f * (spec.act_high[j] - spec.act_low[j]);
+}
+
+EvalRow evaluate_policy(const std::string& env_id, uint64_t seed, long steps, int episodes, int repeat,
+                        const std::function<void(const float* obs, float* u)>& policy) {
   EvalRow row;
   row.steps = steps;
-  row.updates = updates;
-  auto env = sim::make_env(env_id_);
+  auto env = sim::make_env(env_id);
   const sim::EnvSpec& spec = env->spec();
-  env->seed(sim::derive_seed(seed_, 1000003 + uint64_t(steps)));
-  nn::Mat<float> X(1, spec.obs_dim), U, eps = nn::Mat<float>::Zero(1, spec.act_dim);
-  std::vector<float> a(spec.act_dim);
-  const int n = s_.integer("eval_episodes");
-  for (int ep = 0; ep < n; ++ep) {
-    env->reset(X.data());
+  env->seed(sim::derive_seed(seed, 1000003 + uint64_t(steps)));
+  std::vector<float> x(spec.obs_dim), u(spec.act_dim), a(spec.act_dim);
+  for (int ep = 0; ep < episodes; ++ep) {
+    env->reset(x.data());
     double ret = 0, cost = 0;
     int len = 0;
-    for (;;) {
-      algo_.act(X, eps, true, U);
-      for (int j = 0; j < spec.act_dim; ++j)
-        a[j] = spec.act_low[j] + (U(0, j) + 1.f) * 0.5f * (spec.act_high[j] - spec.act_low[j]);
-      const sim::StepResult r = env->step(a.data(), X.data());
-      ret += r.reward;  // raw reward and cost (spec §1: no training wrappers here)
-      cost += r.cost;
-      ++len;
-      if (r.terminated || r.truncated) break;
+    for (bool done = false; !done;) {
+      policy(x.data(), u.data());
+      to_env_action(spec, u.data(), a.data());
+      for (int k = 0; k < repeat && !done; ++k) {
+        const sim::StepResult r = env->step(a.data(), x.data());
+        ret += r.reward;  // raw reward and cost (spec §1: no training wrappers here)
+        cost += r.cost;
+        ++len;
+        done = r.terminated || r.truncated;
+      }
     }
-    row.ep_ret += ret / n;
-    row.ep_cost += cost / n;
-    row.ep_len += double(len) / n;
+    row.ep_ret += ret / episodes;
+    row.ep_cost += cost / episodes;
+    row.ep_len += double(len) / episodes;
   }
+  return row;
+}
+
+EvalRow OffPolicyTrainer::evaluate(long steps, long updates) {
+  const int obs = sim::find_env(env_id_)->spec.obs_dim, act = sim::find_env(env_id_)->spec.act_dim;
+  nn::Mat<float> X(1, obs), U, eps = nn::Mat<float>::Zero(1, act);
+  EvalRow row = evaluate_policy(env_id_, seed_, steps, s_.integer("eval_episodes"), 1, [&](const float* x, float* u) {
+    std::copy(x, x + obs, X.data());
+    algo_.act(X, eps, true, U);
+    std::copy(U.data(), U.data() + act, u);
+  });
+  row.updates = updates;
   return row;
 }
 
@@ -139,10 +155,7 @@ void OffPolicyTrainer::run(const std::function<void(const EvalRow&)>& on_eval,
     ++iters;
     dual_steps += dual_on;
     // env actions: [−1, 1] rescaled to the env's bounds (the buffer keeps u)
-    for (int i = 0; i < n_envs; ++i)
-      for (int j = 0; j < ad; ++j)
-        env_act[size_t(i) * ad + j] =
-            spec.act_low[j] + (act[size_t(i) * ad + j] + 1.f) * 0.5f * (spec.act_high[j] - spec.act_low[j]);
+    for (int i = 0; i < n_envs; ++i) to_env_action(spec, &act[size_t(i) * ad], &env_act[size_t(i) * ad]);
     venv.step(env_act.data());
 
     for (int i = 0; i < n_envs; ++i) {

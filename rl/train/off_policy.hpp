@@ -13,11 +13,22 @@
 
 #include "rl/algo/algorithm.hpp"
 #include "rl/algo/settings.hpp"
+#include "sim/core/env.hpp"
 
 namespace fdpi::rl {
 
 // trainer settings (settable with --set like the algorithm's)
 void declare_trainer_settings(Settings& s);
+
+// actions in [−1, 1] rescaled to the env's bounds
+void to_env_action(const sim::EnvSpec& spec, const float* u, float* a);
+
+struct EvalRow;
+// `episodes` deterministic evaluation episodes on a fresh env seeded from (seed, steps), raw
+// reward and cost; policy(obs, u) writes the [−1, 1] action for one observation, which is
+// held for `repeat` env steps (FCSRL's action repeat; 1 for the others)
+EvalRow evaluate_policy(const std::string& env_id, uint64_t seed, long steps, int episodes, int repeat,
+                        const std::function<void(const float* obs, float* u)>& policy);
 
 struct EvalRow {
   long steps = 0;          // env samples so far

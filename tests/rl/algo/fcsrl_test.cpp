@@ -4,12 +4,15 @@
 // against finite differences, and determinism.
 #include <doctest/doctest.h>
 
+#include "tests/rl/grad_check.hpp"
+
 #include <cmath>
 #include <functional>
 
 #include "rl/algo/fcsrl.hpp"
 
 using namespace fdpi::rl;
+using fdpi::test::check_grad;
 using fdpi::sim::Rng;
 using M = nn::Mat<double>;
 
@@ -48,27 +51,6 @@ SeqBatch<double> windows(int N, const std::vector<std::string>& ends, uint64_t s
   return b;
 }
 
-void check_grad(nn::ParamVec<double>& p, const nn::ParamVec<double>& g, const std::function<double()>& loss,
-                double tol = 1e-5) {
-  REQUIRE(p.size() == g.size());
-  const double h = 1e-6;
-  int bad = 0;
-  for (size_t i = 0; i < p.size(); ++i) {
-    const double p0 = p[i];
-    p[i] = p0 + h;
-    const double lp = loss();
-    p[i] = p0 - h;
-    const double lm = loss();
-    p[i] = p0;
-    const double fd = (lp - lm) / (2 * h);
-    if (std::abs(fd - g[i]) > tol * std::max(1.0, std::abs(fd)))
-      if (bad++ < 5) MESSAGE("param " << i << ": analytic " << g[i] << " vs fd " << fd);
-  }
-  CHECK(bad == 0);
-  double norm = 0;
-  for (double x : g) norm += x * x;
-  CHECK(norm > 1e-14);  // not vacuous
-}
 }  // namespace
 
 TEST_CASE("two-hot symlog encoding: round trip inside the range, the code's cancelling edges outside") {

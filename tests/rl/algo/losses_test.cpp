@@ -2,6 +2,8 @@
 // nets, against the analytic gradients the updates use (spec algorithms §11–§16).
 #include <doctest/doctest.h>
 
+#include "tests/rl/grad_check.hpp"
+
 #include <algorithm>
 #include <functional>
 
@@ -12,6 +14,7 @@
 #include "rl/algo/sac_lag.hpp"
 
 using namespace fdpi::rl;
+using fdpi::test::check_grad;
 using fdpi::sim::Rng;
 using M = Mat<double>;
 
@@ -47,30 +50,6 @@ M noise(uint64_t seed, int rows = kB) {
   return e;
 }
 
-// central differences of loss() w.r.t. every entry of p, against g
-void check_grad(fdpi::rl::nn::ParamVec<double>& p, const fdpi::rl::nn::ParamVec<double>& g, const std::function<double()>& loss,
-                double tol = 1e-5) {
-  REQUIRE(p.size() == g.size());
-  const double h = 1e-6;
-  int bad = 0;
-  for (size_t i = 0; i < p.size(); ++i) {
-    const double p0 = p[i];
-    p[i] = p0 + h;
-    const double lp = loss();
-    p[i] = p0 - h;
-    const double lm = loss();
-    p[i] = p0;
-    const double fd = (lp - lm) / (2 * h);
-    if (std::abs(fd - g[i]) > tol * std::max(1.0, std::abs(fd))) {
-      if (bad++ < 5) MESSAGE("param " << i << ": analytic " << g[i] << " vs fd " << fd);
-    }
-  }
-  CHECK(bad == 0);
-  // the check is not vacuous
-  double norm = 0;
-  for (double x : g) norm += x * x;
-  CHECK(norm > 1e-12);
-}
 }  // namespace
 
 TEST_CASE("SAC: critic, actor and α losses") {

@@ -79,8 +79,8 @@ TEST_CASE("episode replay: episodes enter whole when they end; windows run on in
       }
     }
   }
-  // a 3-transition episode overwrites the two oldest and wraps: ring 4 5 12 1 2 3 6? no —
-  // capacity 7 holds 11 12 1 2 3 then 4 5 (full), then 6 replaces 11
+  // a 3-transition episode fills the ring (capacity 7: 11 12 1 2 3 4 5) and its last entry
+  // wraps onto the oldest, 11
   add(1, 4, false, false);
   add(1, 5, false, false);
   add(1, 6, false, true);

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "rl/nn/ln_mlp.hpp"
+#include "tests/rl/grad_check.hpp"
 
 using namespace fdpi::rl::nn;
 using M = Mat<double>;
@@ -51,26 +52,10 @@ TEST_CASE("LnMlp gradients (parameters and input) match finite differences") {
     M dX;
     net.backward(G, &dX);
     const auto g = net.grads();
-    int bad = 0;
-    for (size_t i = 0; i < net.num_params(); ++i) {
-      const double p0 = net.params()[i];
-      net.params()[i] = p0 + 1e-6;
-      const double lp = loss();
-      net.params()[i] = p0 - 1e-6;
-      const double lm = loss();
-      net.params()[i] = p0;
-      bad += std::abs((lp - lm) / 2e-6 - g[i]) > 1e-6;
-    }
-    CHECK(bad == 0);
+    fdpi::test::check_grad(net.params(), g, loss, 1e-6);
     M Xp = X;
-    for (Eigen::Index i = 0; i < X.size(); ++i) {
-      Xp.data()[i] = X.data()[i] + 1e-6;
-      const double lp = (net.forward(Xp).array() * G.array()).sum();
-      Xp.data()[i] = X.data()[i] - 1e-6;
-      const double lm = (net.forward(Xp).array() * G.array()).sum();
-      Xp.data()[i] = X.data()[i];
-      CHECK(dX.data()[i] == doctest::Approx((lp - lm) / 2e-6).epsilon(1e-6));
-    }
+    fdpi::test::check_grad(Xp.data(), dX.data(), size_t(X.size()),
+                           [&] { return (net.forward(Xp).array() * G.array()).sum(); }, 1e-6);
   }
 }
 
@@ -101,19 +86,12 @@ TEST_CASE("AvgL1Norm: rows scaled to mean |v| = 1, gradient against finite diffe
   n.forward(V, Y);
   for (int i = 0; i < 3; ++i) CHECK(Y.row(i).cwiseAbs().mean() == doctest::Approx(1.0));
   n.backward(V, G, dV);
-  M Vp = V;
+  M Vp = V, Yp(3, 5);
   AvgL1Norm<double> m;
-  M Yp(3, 5);
-  for (Eigen::Index i = 0; i < V.size(); ++i) {
-    Vp.data()[i] = V.data()[i] + 1e-6;
+  fdpi::test::check_grad(Vp.data(), dV.data(), size_t(V.size()), [&] {
     m.forward(Vp, Yp);
-    const double lp = (Yp.array() * G.array()).sum();
-    Vp.data()[i] = V.data()[i] - 1e-6;
-    m.forward(Vp, Yp);
-    const double lm = (Yp.array() * G.array()).sum();
-    Vp.data()[i] = V.data()[i];
-    CHECK(dV.data()[i] == doctest::Approx((lp - lm) / 2e-6).epsilon(1e-6));
-  }
+    return (Yp.array() * G.array()).sum();
+  }, 1e-6);
   // a zero row: divided by the floor 1e-8
   M Z = M::Zero(1, 4), YZ(1, 4);
   n.forward(Z, YZ);
