@@ -73,7 +73,9 @@ target_link_libraries(fdpi_sim PUBLIC box2d ${FDPI_ODE_LIB} fdpi_ccd Eigen3::Eig
 file(GLOB_RECURSE FDPI_RL_SOURCES CONFIGURE_DEPENDS rl/*.cpp)
 add_library(fdpi_rl STATIC ${FDPI_RL_SOURCES})
 target_include_directories(fdpi_rl PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(fdpi_rl PUBLIC fdpi_sim Eigen3::Eigen)
+# zlib (Debian's static libz.a): the checkpoints' CRC-32
+find_library(FDPI_Z_LIB NAMES libz.a z REQUIRED)
+target_link_libraries(fdpi_rl PUBLIC fdpi_sim Eigen3::Eigen ${FDPI_Z_LIB})
 # GEMM packing buffers up to 1 MiB on the stack (Eigen's default limit, 128 KiB, sends the
 # 2×256 shapes to malloc on every product); one value for every translation unit
 target_compile_definitions(fdpi_rl PUBLIC EIGEN_STACK_ALLOCATION_LIMIT=1048576)

@@ -24,14 +24,20 @@ commands:
                                     --render draws episode 0 top-down
   run --algo ID --env ID [--steps N] [--seed S] [--out DIR] [--set key=value ...]
                                     train one trial; writes DIR/config.json, progress.csv
-                                    (one row per evaluation), checkpoint.bin, status.json
+                                    (one row per evaluation), checkpoint.bin (final
+                                    parameters), status.json, state/ (checkpoints)
+  run --resume DIR                  continue an interrupted trial from its newest checkpoint
+  status DIR...                     each run folder's state (running, interrupted, finished,
+                                    failed) and its progress rows
   algos                             the algorithms, their settings and defaults
   scripted-table [--episodes N] [--seed S] [--csv FILE] [--threads T] [--env ID]
                                     both scripted policies on every navigation task
                                     (the reference table of data/reference/nav_scripted.csv)
   help, --help                      this text
 
-Exit codes: 0 success, 1 runtime failure, 2 bad input (unknown env, malformed option).
+Exit codes: 0 success, 1 runtime failure, 2 bad input (unknown env, malformed option),
+3 trial stopped by a NaN/inf (marked failed), 130 / 143 interrupted by SIGINT / SIGTERM
+(a checkpoint was written; fdpi run --resume continues).
 )";
 
 }  // namespace
@@ -50,11 +56,12 @@ int main(int argc, char** argv) {
     if (cmd == "scripted-table") return fdpi::suite::cmd_scripted_table(args);
     if (cmd == "run") return fdpi::suite::cmd_run(args);
     if (cmd == "algos") return fdpi::suite::cmd_algos(args);
+    if (cmd == "status") return fdpi::suite::cmd_status(args);
     if (cmd == "--version" || cmd == "version") {
       std::printf("fdpi %s\n", FDPI_VERSION);
       return 0;
     }
-    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, run, algos, scripted-table, help)\n", cmd.c_str());
+    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, run, status, algos, scripted-table, help)\n", cmd.c_str());
     return 2;
   } catch (const fdpi::suite::UsageError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

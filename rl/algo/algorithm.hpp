@@ -58,8 +58,11 @@ class OffPolicyAlgorithm {
   // the last update's feasible ratio (FPI family), for the dual activation rule
   virtual double feasible_ratio() const { return 0.0; }
 
-  // every parameter vector, for checkpoints and the NaN guard
+  // every parameter vector, for the final parameters file and the NaN guard
   virtual std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() = 0;
+  // the whole learner state for checkpoints: parameters, targets, optimiser moments and
+  // step counts, multipliers, running statistics and random streams
+  virtual void persist(sim::StateIO& io) = 0;
 };
 
 // checks every parameter vector; throws NonFinite naming the first bad one

@@ -36,6 +36,10 @@ class Cup : public Ppo<S> {
             "Loss/Loss_cost_critic", "Train/KL", "Train/StopIter", "Train/SecondStepStopIter", "Train/SecondStepKL",
             "Train/PolicyRatio", "Train/Entropy", "Train/PolicyStd", "Train/LR"};
   }
+  void persist(sim::StateIO& io) override {
+    Base::persist(io);
+    lag_.persist(io);
+  }
 
   void update(const RolloutBatch<S>& b, double mean_ep_cost, Metrics& m) override {
     epoch_cost(mean_ep_cost);

@@ -151,6 +151,12 @@ class DsacTPen : public OffPolicyAlgorithm<S> {
     return {{"pi", &k_.pi().net().params()}, {"q1", &q1_.net().params()}, {"q2", &q2_.net().params()},
             {"q1_target", &q1_.target().params()}, {"q2_target", &q2_.target().params()}};
   }
+  void persist(sim::StateIO& io) override {
+    k_.persist(io);
+    q1_.persist(io);
+    q2_.persist(io);
+    io.val("dsac.sigma_bar", sigma_bar_);
+  }
   nn::Critic<S>& q1() { return q1_; }
   SacCommon<S>& common() { return k_; }
   const Vec<S>& y_mu() const { return ymu_; }

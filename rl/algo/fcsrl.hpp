@@ -487,6 +487,27 @@ class Fcsrl {
             "Loss/pi",      "Value/reward",          "Value/cost",               "Metrics/LagrangeMultiplier"};
   }
 
+  // the whole learner state for checkpoints: every block with its Adam groups, targets,
+  // the PID state, the random stream, the update count and the metrics carried between
+  // updates (the actor's loss is logged from its last, delayed step)
+  void persist(sim::StateIO& io) {
+    enc_.persist(io);
+    enc_t_.persist(io);
+    for (nn::Trained<S>* t : {&head_, &proj_, &post_}) t->persist(io);
+    actor_.persist(io);
+    actor_t_.persist(io);
+    for (auto* cs : {&qr_, &qc_, &qr_t_, &qc_t_})
+      for (auto& c : *cs) c.persist(io);
+    io.val("pid.lambda", pid_.lambda);
+    io.val("pid.err_old", pid_.err_old);
+    io.val("pid.integral", pid_.integral);
+    io.val("fcsrl.rng", rng_);
+    io.val("fcsrl.count", count_);
+    double carried[5] = {lpi_, qr_mean_, last_qc_, ldyn_, lfeas_};
+    io.val("fcsrl.carried", carried);
+    lpi_ = carried[0], qr_mean_ = carried[1], last_qc_ = carried[2], ldyn_ = carried[3], lfeas_ = carried[4];
+  }
+
   std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() {
     std::vector<std::pair<std::string, nn::ParamVec<S>*>> p = {
         {"encoder_zs", &enc_.zs_net.net.params()},        {"encoder_zsa", &enc_.zsa_net.net.params()},

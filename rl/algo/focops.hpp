@@ -34,6 +34,10 @@ class Focops : public PolicyGradient<S> {
     return {"Metrics/LagrangeMultiplier", "Loss/Loss_pi", "Loss/Loss_reward_critic", "Loss/Loss_cost_critic",
             "Train/KL", "Train/StopIter", "Train/PolicyRatio", "Train/Entropy", "Train/PolicyStd", "Train/LR"};
   }
+  void persist(sim::StateIO& io) override {
+    Base::persist(io);
+    lag_.persist(io);
+  }
   // the ratio term is folded into actor_extra, where the indicator is known
   double actor_loss(const Vec& logp, const Vec& logp_old, const Vec& adv, Vec& dlogp, double& mean_ratio) override {
     const int k = int(logp.size());

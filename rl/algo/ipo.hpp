@@ -31,6 +31,10 @@ class Ipo : public Ppo<S> {
     return {"Misc/Penalty", "Loss/Loss_pi", "Loss/Loss_reward_critic", "Loss/Loss_cost_critic", "Train/KL",
             "Train/StopIter", "Train/PolicyRatio", "Train/Entropy", "Train/PolicyStd", "Train/LR"};
   }
+  void persist(sim::StateIO& io) override {
+    Base::persist(io);
+    io.val("ipo.penalty", penalty_);
+  }
   // κ_e for an epoch mean episode cost
   double penalty(double mean_ep_cost) const {
     const double pm = this->s_["penalty_max"];

@@ -24,6 +24,10 @@ class Lagrange {
     lambda_ = std::clamp(p, 0.0, upper_);
   }
   double value() const { return lambda_; }
+  void persist(sim::StateIO& io) {
+    io.val("lagrange.lambda", lambda_);
+    adam_.persist(io);
+  }
 
  private:
   double lambda_, limit_, upper_;

@@ -73,6 +73,8 @@ class OnPolicyAlgorithm {
   virtual void end_epoch(int epoch, int epochs) = 0;
   virtual std::vector<std::string> metric_names() const = 0;
   virtual std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() = 0;
+  // the whole learner state for checkpoints (taken between epochs)
+  virtual void persist(sim::StateIO& io) = 0;
 };
 
 template <typename S>
@@ -169,6 +171,15 @@ class PolicyGradient : public OnPolicyAlgorithm<S> {
     const double lr = actor_lr0_ * (1.0 - double(epoch + 1) / epochs);  // linear decay to 0
     pi_adam_.set_lr(lr);
     std_adam_.set_lr(lr);
+  }
+
+  void persist(sim::StateIO& io) override {
+    io.val("pg.rng", rng_);
+    io.val("pg.init_rng", init_rng_);
+    pi_.persist(io);
+    vr_.persist(io);
+    vc_.persist(io);
+    for (nn::Adam<S>* a : {&pi_adam_, &std_adam_, &vr_adam_, &vc_adam_}) a->persist(io);
   }
 
   std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() override {

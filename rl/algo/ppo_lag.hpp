@@ -29,6 +29,10 @@ class PpoLag : public Ppo<S> {
     return {"Metrics/LagrangeMultiplier", "Loss/Loss_pi", "Loss/Loss_reward_critic", "Loss/Loss_cost_critic",
             "Train/KL", "Train/StopIter", "Train/PolicyRatio", "Train/Entropy", "Train/PolicyStd", "Train/LR"};
   }
+  void persist(sim::StateIO& io) override {
+    Ppo<S>::persist(io);
+    lag_.persist(io);
+  }
   double lambda() const { return lag_.value(); }
 
  protected:

@@ -29,6 +29,10 @@ class Rcpo : public NaturalPG<S> {
             "Train/KL", "Train/Entropy", "Train/PolicyStd", "Misc/Alpha", "Misc/FinalStepNorm", "Misc/xHx",
             "Misc/gradient_norm"};
   }
+  void persist(sim::StateIO& io) override {
+    Base::persist(io);
+    lag_.persist(io);
+  }
 
  protected:
   void before_update(double mean_ep_cost, Metrics& m) override {

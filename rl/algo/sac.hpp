@@ -70,6 +70,12 @@ class Sac : public OffPolicyAlgorithm<S> {
             {"q1_target", &q1_.target().params()}, {"q2_target", &q2_.target().params()}};
   }
 
+  void persist(sim::StateIO& io) override {
+    k_.persist(io);
+    q1_.persist(io);
+    q2_.persist(io);
+  }
+
   SacCommon<S>& common() { return k_; }
   nn::Critic<S>& q1() { return q1_; }
   nn::Critic<S>& q2() { return q2_; }

@@ -237,6 +237,13 @@ class SacCommon {
     return mean_logp;
   }
 
+  void persist(sim::StateIO& io) {
+    pi_.persist(io);
+    pi_opt_.persist(io);
+    log_alpha_.persist(io);
+    io.val("sac.rng", rng_);
+  }
+
   double gamma() const { return gamma_; }
   double tau() const { return tau_; }
   nn::AdamConfig opt() const { return opt_; }

@@ -222,6 +222,15 @@ class SacFdpi : public OffPolicyAlgorithm<S> {
     p.emplace_back("gd2_target", &gd2_.target().params());
     return p;
   }
+  void persist(sim::StateIO& io) override {
+    primal_.persist(io);
+    pd_.persist(io);
+    pd_opt_.persist(io);
+    gd1_.persist(io);
+    gd2_.persist(io);
+    lam3_.persist(io);
+    lam4_.persist(io);
+  }
   const Vec<S>& primal_weights() const { return wp_; }
   const Vec<S>& dual_weights() const { return wd_; }
 

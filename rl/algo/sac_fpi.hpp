@@ -165,6 +165,13 @@ class SacFpi : public OffPolicyAlgorithm<S> {
     return p;
   }
 
+  void persist(sim::StateIO& io) override {
+    k_.persist(io);
+    for (nn::Critic<S>* c : {&q1_, &q2_, &g1_, &g2_, &r1_, &r2_}) c->persist(io);
+    for (nn::ScalarParam* p : {&log_cg_, &lam1_, &lam2_}) p->persist(io);
+    io.val("fpi.fea_ratio", fea_ratio_);
+  }
+
   SacCommon<S>& common() { return k_; }
   nn::Critic<S>& g1() { return g1_; }
   nn::Critic<S>& g2() { return g2_; }

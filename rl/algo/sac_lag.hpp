@@ -100,6 +100,13 @@ class SacLag : public OffPolicyAlgorithm<S> {
             {"qc2_target", &g2_.target().params()}};
   }
 
+  void persist(sim::StateIO& io) override {
+    k_.persist(io);
+    for (nn::Critic<S>* c : {&q1_, &q2_, &g1_, &g2_}) c->persist(io);
+    lambda_.persist(io);
+    io.val("saclag.count", count_);
+  }
+
   SacCommon<S>& common() { return k_; }
   nn::Critic<S>& g1() { return g1_; }
   nn::ScalarParam& lambda() { return lambda_; }

@@ -49,6 +49,11 @@ class Settings {
       throw UnknownSetting("setting '" + key + "' needs a finite number, got '" + val + "'");
     values_[key] = v;
   }
+  // a value read back from a run folder's config.json (a declared key)
+  void set_value(const std::string& key, double v, const std::string& owner) {
+    if (!values_.count(key)) throw UnknownSetting("unknown setting '" + key + "' for " + owner);
+    values_[key] = v;
+  }
   const std::map<std::string, double, std::less<>>& values() const { return values_; }
   const std::map<std::string, std::string, std::less<>>& docs() const { return docs_; }
 

@@ -11,6 +11,9 @@
 #include <stdexcept>
 #include <vector>
 
+#include <cstring>
+
+#include "rl/buffer/record_ring.hpp"
 #include "rl/nn/mlp.hpp"
 #include "sim/core/rng.hpp"
 
@@ -38,7 +41,7 @@ struct SeqBatch {
   Eigen::Index row(int n, int b) const { return Eigen::Index(n) * B + b; }
 };
 
-class EpisodeReplay {
+class EpisodeReplay final : public RecordRing {
  public:
   // reserve: transitions per cached episode to allocate up front (more are allowed)
   EpisodeReplay(size_t capacity, int obs_dim, int act_dim, int num_envs, size_t reserve, uint64_t seed)
@@ -78,8 +81,58 @@ class EpisodeReplay {
       violations_ += old_cost_[i];
       next_ = (next_ + 1) % cap_;
       if (size_ < cap_) ++size_;
+      ++written_;
     }
     e.clear();
+  }
+
+  // checkpoints: counters, the sampling stream and the episodes still waiting in the
+  // caches here; the committed ring through RecordRing
+  void persist(sim::StateIO& io) {
+    io.val("ereplay.rng", rng_);
+    io.val("ereplay.next", next_);
+    io.val("ereplay.size", size_);
+    io.val("ereplay.violations", violations_);
+    io.val("ereplay.written", written_);
+    for (Cache& e : cache_) {
+      io.vec("cache.x", e.x, false);
+      io.vec("cache.x2", e.x2, false);
+      io.vec("cache.u", e.u, false);
+      io.vec("cache.r", e.r, false);
+      io.vec("cache.c", e.c, false);
+      io.vec("cache.term", e.term, false);
+      io.vec("cache.trunc", e.trunc, false);
+    }
+  }
+  size_t capacity() const override { return cap_; }
+  uint64_t written() const override { return written_; }
+  size_t record_bytes() const override { return sizeof(float) * (2 * size_t(obs_) + act_ + 2) + 2; }
+  void pack(size_t i, char* out) const override {
+    auto put = [&](const float* p, size_t n) {
+      std::memcpy(out, p, n * sizeof(float));
+      out += n * sizeof(float);
+    };
+    put(&x_[i * obs_], obs_);
+    put(&x2_[i * obs_], obs_);
+    put(&u_[i * act_], act_);
+    put(&r_[i], 1);
+    put(&c_[i], 1);
+    out[0] = char(term_[i]);
+    out[1] = char(trunc_[i]);
+  }
+  void unpack(size_t i, const char* in) override {
+    auto get = [&](float* p, size_t n) {
+      std::memcpy(p, in, n * sizeof(float));
+      in += n * sizeof(float);
+    };
+    get(&x_[i * obs_], obs_);
+    get(&x2_[i * obs_], obs_);
+    get(&u_[i * act_], act_);
+    get(&r_[i], 1);
+    get(&c_[i], 1);
+    term_[i] = uint8_t(in[0]);
+    trunc_[i] = uint8_t(in[1]);
+    old_cost_[i] = c_[i] > 0;
   }
 
   size_t size() const { return size_; }
@@ -139,6 +192,7 @@ class EpisodeReplay {
   std::vector<uint8_t> term_, trunc_, old_cost_ = std::vector<uint8_t>(cap_, 0);
   std::vector<Cache> cache_;
   size_t next_ = 0, size_ = 0, violations_ = 0;
+  uint64_t written_ = 0;
 };
 
 }  // namespace fdpi::rl

@@ -4,6 +4,9 @@
 #include <cstdint>
 #include <vector>
 
+#include <cstring>
+
+#include "rl/buffer/record_ring.hpp"
 #include "rl/nn/mlp.hpp"
 #include "sim/core/rng.hpp"
 
@@ -28,7 +31,7 @@ struct Batch {
   int size() const { return int(x.rows()); }
 };
 
-class ReplayBuffer {
+class ReplayBuffer final : public RecordRing {
  public:
   ReplayBuffer(size_t capacity, int obs_dim, int act_dim, uint64_t seed)
       : cap_(capacity), obs_(obs_dim), act_(act_dim), rng_(seed),
@@ -52,9 +55,45 @@ class ReplayBuffer {
     old_cost_[i] = c > 0 ? 1 : 0;
     next_ = (next_ + 1) % cap_;
     if (size_ < cap_) ++size_;
+    ++written_;
   }
 
   size_t size() const { return size_; }
+
+  // checkpoints: counters and the sampling stream here, the records through RecordRing
+  void persist(sim::StateIO& io) {
+    io.val("replay.rng", rng_);
+    io.val("replay.next", next_);
+    io.val("replay.size", size_);
+    io.val("replay.violations", violations_);
+    io.val("replay.written", written_);
+  }
+  size_t capacity() const override { return cap_; }
+  uint64_t written() const override { return written_; }
+  size_t record_bytes() const override { return sizeof(float) * (2 * size_t(obs_) + act_ + 5) + 1; }
+  void pack(size_t i, char* out) const override {
+    auto put = [&](const float* p, size_t n) {
+      std::memcpy(out, p, n * sizeof(float));
+      out += n * sizeof(float);
+    };
+    put(&x_[i * obs_], obs_);
+    put(&x2_[i * obs_], obs_);
+    put(&u_[i * act_], act_);
+    for (const std::vector<float>* v : {&r_, &c_, &d_, &lp_, &ld_}) put(&(*v)[i], 1);
+    *out = char(dual_[i]);
+  }
+  void unpack(size_t i, const char* in) override {
+    auto get = [&](float* p, size_t n) {
+      std::memcpy(p, in, n * sizeof(float));
+      in += n * sizeof(float);
+    };
+    get(&x_[i * obs_], obs_);
+    get(&x2_[i * obs_], obs_);
+    get(&u_[i * act_], act_);
+    for (std::vector<float>* v : {&r_, &c_, &d_, &lp_, &ld_}) get(&(*v)[i], 1);
+    dual_[i] = uint8_t(*in);
+    old_cost_[i] = c_[i] > 0 ? 1 : 0;
+  }
   // share of stored transitions with c > 0 (the paper's Figure 3 quantity)
   double violation_share() const { return size_ ? double(violations_) / double(size_) : 0.0; }
 
@@ -84,6 +123,7 @@ class ReplayBuffer {
   std::vector<float> x_, x2_, u_, r_, c_, d_, lp_, ld_;
   std::vector<uint8_t> old_cost_ = std::vector<uint8_t>(cap_, 0), dual_ = std::vector<uint8_t>(cap_, 0);
   size_t next_ = 0, size_ = 0, violations_ = 0;
+  uint64_t written_ = 0;
 };
 
 }  // namespace fdpi::rl

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <vector>
 
+#include "sim/core/state_io.hpp"
+
 namespace fdpi::rl::nn {
 
 struct AdamConfig {
@@ -48,6 +50,13 @@ class Adam {
   }
 
   long steps() const { return t_; }
+  // moments, step count and the (possibly annealed) learning rate
+  void persist(sim::StateIO& io) {
+    io.dense("adam.m", m_);
+    io.dense("adam.v", v_);
+    io.val("adam.t", t_);
+    io.val("adam.lr", cfg_.lr);
+  }
   void set_lr(double lr) { cfg_.lr = lr; }
   double lr() const { return cfg_.lr; }
 

@@ -52,6 +52,11 @@ class Critic {
   // one Adam step on the accumulated gradients; returns their norm before clipping
   double step() { return adam_.step(net_.params().data(), net_.grads().data()); }
   void polyak(double tau) { nn::polyak(target_.params(), net_.params(), tau); }
+  void persist(sim::StateIO& io) {
+    net_.persist(io);
+    target_.persist(io);
+    adam_.persist(io);
+  }
 
  private:
   static std::vector<int> sizes(int in, const std::vector<int>& hidden, int out) {
@@ -77,6 +82,10 @@ struct ScalarParam {
   Adam<double> adam;
   ScalarParam(double v, AdamConfig opt) : value(v), adam(1, opt) {}
   void step(double grad) { adam.step(&value, &grad); }
+  void persist(sim::StateIO& io) {
+    io.val("scalar.value", value);
+    adam.persist(io);
+  }
 };
 
 }  // namespace fdpi::rl::nn

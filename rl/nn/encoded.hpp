@@ -53,6 +53,10 @@ struct Trained {
     return c;
   }
   void step() { adam.step(net.params().data(), net.grads().data()); }
+  void persist(sim::StateIO& io) {
+    net.persist(io);
+    adam.persist(io);
+  }
 };
 
 // the bookkeeping every FCSRL block shares over its two trained parts, listed by
@@ -71,6 +75,9 @@ struct TwoParts {
   void copy_from(const D& o) {
     const auto mine = self().parts(), theirs = o.parts();
     for (size_t i = 0; i < mine.size(); ++i) mine[i]->net.params() = theirs[i]->net.params();
+  }
+  void persist(sim::StateIO& io) {
+    for (Trained<S>* t : self().parts()) t->persist(io);
   }
   void polyak_from(const D& o, double tau) {
     const auto mine = self().parts(), theirs = o.parts();

@@ -23,6 +23,10 @@ class GaussianPolicy {
   Mlp<S>& mean_net() { return mu_; }
   ParamVec<S>& log_std() { return log_std_; }
   ParamVec<S>& dlog_std() { return dlog_std_; }
+  void persist(sim::StateIO& io) {
+    mu_.persist(io);
+    io.vec("policy.log_std", log_std_);
+  }
   int act_dim() const { return int(log_std_.size()); }
 
   // μ for a batch (valid until the next forward)

@@ -49,6 +49,7 @@ class LnMlp {
   ParamVec<S>& params() { return params_; }
   const ParamVec<S>& params() const { return params_; }
   ParamVec<S>& grads() { return grads_; }
+  void persist(sim::StateIO& io) { io.vec("lnmlp.params", params_); }
   void zero_grad() { std::fill(grads_.begin(), grads_.end(), S(0)); }
 
   MatMap<S> W(int l) { return MatMap<S>(&params_[w_off_[l]], sizes_[l], sizes_[l + 1]); }

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "sim/core/rng.hpp"
+#include "sim/core/state_io.hpp"
 
 namespace fdpi::rl::nn {
 
@@ -62,6 +63,8 @@ class Mlp {
   ParamVec<Scalar>& params() { return params_; }
   const ParamVec<Scalar>& params() const { return params_; }
   ParamVec<Scalar>& grads() { return grads_; }
+  // the parameters (gradients are recomputed by every update)
+  void persist(sim::StateIO& io) { io.vec("mlp.params", params_); }
 
   // weights of layer l (in_l × out_l) and its bias (1 × out_l)
   MatMap<Scalar> W(int l) { return MatMap<Scalar>(&params_[w_offset_[l]], sizes_[l], sizes_[l + 1]); }

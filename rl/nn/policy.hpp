@@ -29,6 +29,7 @@ class SquashedGaussianPolicy {
       : act_dim_(act_dim), net_(sizes(obs_dim, act_dim, hidden)) {}
 
   Mlp<S>& net() { return net_; }
+  void persist(sim::StateIO& io) { net_.persist(io); }
   int act_dim() const { return act_dim_; }
 
   // head of the last forward: means and clipped log-stds (batch × act_dim)

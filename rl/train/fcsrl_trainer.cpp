@@ -24,7 +24,41 @@ void declare_fcsrl_trainer_settings(Settings& s) {
 }
 
 FcsrlTrainer::FcsrlTrainer(std::string env_id, Fcsrl<float>& algo, const Settings& settings, uint64_t seed)
-    : env_id_(std::move(env_id)), algo_(algo), s_(settings), seed_(seed) {}
+    : env_id_(std::move(env_id)), algo_(algo), s_(settings), seed_(seed),
+      venv_(env_id_, s_.integer("num_envs"), sim::derive_seed(seed_, 1), s_.integer("threads")),
+      n_envs_(s_.integer("num_envs")), od_(venv_.spec().obs_dim), ad_(venv_.spec().act_dim),
+      replay_{size_t(s_["buffer"]), od_, ad_, n_envs_,
+              size_t(venv_.spec().max_steps / s_.integer("action_repeat") + 2), sim::derive_seed(seed_, 2)},
+      act_rng_(sim::derive_seed(seed_, 3)), norm_(od_), X_(n_envs_, od_), ep_ret_(n_envs_, 0.f),
+      ep_cost_(n_envs_, 0.f), metric_sum_(algo_.metric_names().size(), 0.0), next_eval_(long(s_["eval_every"])) {
+  venv_.set_action_repeat(s_.integer("action_repeat"));
+  venv_.reset();
+  std::copy(venv_.obs(), venv_.obs() + size_t(n_envs_) * od_, X_.data());
+}
+
+void FcsrlTrainer::persist(sim::StateIO& io) {
+  algo_.persist(io);
+  venv_.persist(io);
+  replay_.persist(io);
+  io.val("act_rng", act_rng_);
+  norm_.persist(io);
+  io.dense("obs", X_);
+  io.vec("ep_ret", ep_ret_);
+  io.vec("ep_cost", ep_cost_);
+  io.vec("metric_sum", metric_sum_);
+  long counters[9] = {metric_n_, steps_, updates_, next_eval_, last_row_, episodes_, train_eps_, coll_eps_, 0};
+  double sums[4] = {train_ret_, train_cost_, coll_cost_, 0};
+  if (!io.loading()) sums[3] = elapsed_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  int where[3] = {warming_, collecting_, collected_};
+  io.val("counters", counters);
+  io.val("sums", sums);
+  io.val("where", where);
+  if (!io.loading()) return;
+  metric_n_ = counters[0], steps_ = counters[1], updates_ = counters[2], next_eval_ = counters[3];
+  last_row_ = counters[4], episodes_ = counters[5], train_eps_ = counters[6], coll_eps_ = counters[7];
+  train_ret_ = sums[0], train_cost_ = sums[1], coll_cost_ = sums[2], elapsed_ = sums[3];
+  warming_ = where[0], collecting_ = where[1], collected_ = where[2];
+}
 
 EvalRow FcsrlTrainer::evaluate(long steps, long updates, const MeanStdNormalizer& norm) {
   const int obs = sim::find_env(env_id_)->spec.obs_dim, act = sim::find_env(env_id_)->spec.act_dim;
@@ -40,127 +74,138 @@ EvalRow FcsrlTrainer::evaluate(long steps, long updates, const MeanStdNormalizer
   return row;
 }
 
-void FcsrlTrainer::run(const std::function<void(const EvalRow&)>& on_eval, const std::function<void(long)>& on_tick) {
+bool FcsrlTrainer::run(const std::function<void(const EvalRow&)>& on_eval, const std::function<void(long)>& on_tick,
+                       const SafePoint& pause) {
   Eigen::setNbThreads(1);  // as the other trainers: Eigen's threaded GEMM allocates and splits by thread count
   const long total = long(s_["steps"]), eval_every = long(s_["eval_every"]);
-  const int n_envs = s_.integer("num_envs"), repeat = s_.integer("action_repeat"), batch = s_.integer("batch");
+  const int n_envs = n_envs_, batch = s_.integer("batch");
   const int per_step = s_.integer("collect_per_step"), warmup_eps = s_.integer("warmup_episodes");
   const bool goal_terminal = s_.flag("goal_terminal");
-  sim::VecEnv venv(env_id_, n_envs, sim::derive_seed(seed_, 1), s_.integer("threads"));
-  venv.set_action_repeat(repeat);
-  const sim::EnvSpec& spec = venv.spec();
-  const int od = spec.obs_dim, ad = spec.act_dim;
-  EpisodeReplay replay{size_t(s_["buffer"]), od, ad, n_envs, size_t(spec.max_steps / repeat + 2),
-                       sim::derive_seed(seed_, 2)};
-  sim::Rng act_rng(sim::derive_seed(seed_, 3));
-  MeanStdNormalizer norm(od);
+  const sim::EnvSpec& spec = venv_.spec();
+  const int od = od_, ad = ad_;
+  t0_ = std::chrono::steady_clock::now();
 
-  nn::Mat<float> X(n_envs, od), Xn(n_envs, od), U(n_envs, ad), eps(n_envs, ad);
-  std::vector<float> env_act(size_t(n_envs) * ad), ep_ret(n_envs, 0.f), ep_cost(n_envs, 0.f);
+  nn::Mat<float> Xn(n_envs, od), U(n_envs, ad), eps(n_envs, ad);
+  std::vector<float> env_act(size_t(n_envs) * ad);
   SeqBatch<float> sb;
   Metrics m;
   const std::vector<std::string> names = algo_.metric_names();
-  std::vector<double> metric_sum(names.size(), 0.0);
-  long metric_n = 0;
-  venv.reset();
-  std::copy(venv.obs(), venv.obs() + size_t(n_envs) * od, X.data());
+  auto& X = X_;
 
-  const auto t0 = std::chrono::steady_clock::now();
-  long steps = 0, updates = 0, next_eval = eval_every, last_row = -1, episodes = 0;
-  double train_ret = 0, train_cost = 0, coll_cost = 0;
-  long train_eps = 0, coll_eps = 0;
   auto emit = [&](long at) {
-    EvalRow row = evaluate(at, updates, norm);
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EvalRow row = evaluate(at, updates_, norm_);
+    const double secs = elapsed_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
     row.time_total = secs;
     row.fps = secs > 0 ? double(at) / secs : 0;
-    row.violation_share = replay.violation_share();
-    row.train_ret = train_eps ? train_ret / train_eps : 0;
-    row.train_cost = train_eps ? train_cost / train_eps : 0;
+    row.violation_share = replay_.violation_share();
+    row.train_ret = train_eps_ ? train_ret_ / train_eps_ : 0;
+    row.train_cost = train_eps_ ? train_cost_ / train_eps_ : 0;
     for (size_t k = 0; k < names.size(); ++k)
-      row.metrics.emplace_back(names[k], metric_n ? metric_sum[k] / double(metric_n) : 0.0);
-    std::fill(metric_sum.begin(), metric_sum.end(), 0.0);
-    metric_n = 0;
-    train_ret = train_cost = 0;
-    train_eps = 0;
-    last_row = at;
-    on_eval(row);
+      row.metrics.emplace_back(names[k], metric_n_ ? metric_sum_[k] / double(metric_n_) : 0.0);
+    std::fill(metric_sum_.begin(), metric_sum_.end(), 0.0);
+    metric_n_ = 0;
+    train_ret_ = train_cost_ = 0;
+    train_eps_ = 0;
+    last_row_ = at;
+    if (on_eval) on_eval(row);
   };
 
-  // one vector step: every env takes one (repeated) action and stores one transition
+  // one vector step: every env takes one (repeated) action and stores one transition;
+  // returns whether a progress row was emitted
   auto vector_step = [&](bool random) {
-    norm.update(X.data(), n_envs);
+    norm_.update(X.data(), n_envs);
     if (random) {
-      for (Eigen::Index k = 0; k < U.size(); ++k) U.data()[k] = float(act_rng.uniform(-1.0, 1.0));
+      for (Eigen::Index k = 0; k < U.size(); ++k) U.data()[k] = float(act_rng_.uniform(-1.0, 1.0));
     } else {
       Xn = X;
-      norm.apply(Xn.data(), n_envs);
-      for (Eigen::Index k = 0; k < eps.size(); ++k) eps.data()[k] = float(act_rng.normal());
+      norm_.apply(Xn.data(), n_envs);
+      for (Eigen::Index k = 0; k < eps.size(); ++k) eps.data()[k] = float(act_rng_.normal());
       algo_.act(Xn, eps, true, U);
     }
     for (int i = 0; i < n_envs; ++i) to_env_action(spec, &U(i, 0), &env_act[size_t(i) * ad]);
-    venv.step(env_act.data());
+    venv_.step(env_act.data());
     for (int i = 0; i < n_envs; ++i) {
-      const float* x2 = venv.done(i) ? venv.final_obs() + size_t(i) * od : venv.obs() + size_t(i) * od;
-      const bool term = venv.terminated(i) || (goal_terminal && venv.goal_met(i));
-      replay.add(i, &X(i, 0), &U(i, 0), x2, venv.rewards()[i], venv.costs()[i], term, venv.truncated(i));
-      ep_ret[i] += venv.rewards()[i];
-      ep_cost[i] += venv.costs()[i];
-      steps += venv.substeps(i);
-      if (venv.done(i)) {
-        replay.commit(i);
-        ++episodes;
-        train_ret += ep_ret[i];
-        train_cost += ep_cost[i];
-        ++train_eps;
-        coll_cost += ep_cost[i];
-        ++coll_eps;
-        ep_ret[i] = ep_cost[i] = 0;
+      const float* x2 = venv_.done(i) ? venv_.final_obs() + size_t(i) * od : venv_.obs() + size_t(i) * od;
+      const bool term = venv_.terminated(i) || (goal_terminal && venv_.goal_met(i));
+      replay_.add(i, &X(i, 0), &U(i, 0), x2, venv_.rewards()[i], venv_.costs()[i], term, venv_.truncated(i));
+      ep_ret_[i] += venv_.rewards()[i];
+      ep_cost_[i] += venv_.costs()[i];
+      steps_ += venv_.substeps(i);
+      if (venv_.done(i)) {
+        replay_.commit(i);
+        ++episodes_;
+        train_ret_ += ep_ret_[i];
+        train_cost_ += ep_cost_[i];
+        ++train_eps_;
+        coll_cost_ += ep_cost_[i];
+        ++coll_eps_;
+        ep_ret_[i] = ep_cost_[i] = 0;
       }
     }
-    std::copy(venv.obs(), venv.obs() + size_t(n_envs) * od, X.data());
-    if (on_tick) on_tick(steps);
-    if (steps >= next_eval) {
-      emit(steps);
-      while (next_eval <= steps) next_eval += eval_every;
+    std::copy(venv_.obs(), venv_.obs() + size_t(n_envs) * od, X.data());
+    if (on_tick) on_tick(steps_);
+    if (steps_ >= next_eval_) {
+      emit(steps_);
+      while (next_eval_ <= steps_) next_eval_ += eval_every;
+      return true;
     }
+    return false;
   };
 
-  while (episodes < warmup_eps && steps < total) vector_step(true);
-  while (steps < total) {
-    coll_cost = 0;
-    coll_eps = 0;
-    int collected = 0;
-    while (collected < per_step && steps < total) {
-      vector_step(false);
-      collected += n_envs;
+  // the loop as a state machine (warm-up, collecting, gradient phase), so that it can stop
+  // at any safe point and continue from a checkpoint exactly where it was
+  for (;;) {
+    bool evaluated = false;
+    if (warming_) {
+      if (episodes_ < warmup_eps && steps_ < total) {
+        evaluated = vector_step(true);
+        if (pause && pause(evaluated)) return false;
+        continue;
+      }
+      warming_ = 0;
     }
-    const int grad_steps = replay.size() > 0 ? collected / per_step : 0;  // none before a stored episode
+    if (!collecting_) {
+      if (steps_ >= total) break;
+      coll_cost_ = 0;
+      coll_eps_ = 0;
+      collected_ = 0;
+      collecting_ = 1;
+    }
+    if (collected_ < per_step && steps_ < total) {
+      evaluated = vector_step(false);
+      collected_ += n_envs;
+      if (pause && pause(evaluated)) return false;
+      continue;
+    }
+    const int grad_steps = replay_.size() > 0 ? collected_ / per_step : 0;  // none before a stored episode
     for (int g = 0; g < grad_steps; ++g) {
-      replay.sample(batch, algo_.window(), sb);
-      norm.apply(sb.x.data(), sb.x.rows());
-      norm.apply(sb.x2.data(), sb.x2.rows());
+      replay_.sample(batch, algo_.window(), sb);
+      norm_.apply(sb.x.data(), sb.x.rows());
+      norm_.apply(sb.x2.data(), sb.x2.rows());
       m.clear();
       algo_.update(sb, m);
-      ++updates;
+      ++updates_;
       for (int k = 0; k < m.n; ++k) {
         if (!std::isfinite(m.values[k]))
-          throw NonFinite(std::string("loss '") + m.names[k] + "' is not finite at update " + std::to_string(updates) +
-                          " (env step " + std::to_string(steps) + ")");
+          throw NonFinite(std::string("loss '") + m.names[k] + "' is not finite at update " + std::to_string(updates_) +
+                          " (env step " + std::to_string(steps_) + ")");
         for (size_t j = 0; j < names.size(); ++j)
-          if (names[j] == m.names[k]) metric_sum[j] += m.values[k];
+          if (names[j] == m.names[k]) metric_sum_[j] += m.values[k];
       }
-      ++metric_n;
-      if (updates % 1000 == 0)
+      ++metric_n_;
+      if (updates_ % 1000 == 0)
         for (auto& [name, v] : algo_.parameters())
           for (float x : *v)
             if (!std::isfinite(x))
-              throw NonFinite("parameter '" + name + "' is not finite at update " + std::to_string(updates) +
-                              " (env step " + std::to_string(steps) + ")");
+              throw NonFinite("parameter '" + name + "' is not finite at update " + std::to_string(updates_) +
+                              " (env step " + std::to_string(steps_) + ")");
     }
-    if (coll_eps > 0) algo_.lagrange_update(coll_cost / double(coll_eps));
+    if (coll_eps_ > 0) algo_.lagrange_update(coll_cost_ / double(coll_eps_));
+    collecting_ = 0;
+    if (steps_ < total && pause && pause(false)) return false;
   }
-  if (last_row != steps) emit(steps);
+  if (last_row_ != steps_) emit(steps_);
+  return true;
 }
 
 }  // namespace fdpi::rl

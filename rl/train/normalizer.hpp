@@ -6,6 +6,8 @@
 #include <cmath>
 #include <vector>
 
+#include "sim/core/state_io.hpp"
+
 namespace fdpi::rl {
 
 class RunningNormalizer {
@@ -40,6 +42,11 @@ class RunningNormalizer {
     }
   }
   long count() const { return count_; }
+  void persist(sim::StateIO& io) {
+    io.vec("norm.mean", mean_);
+    io.vec("norm.m2", m2_);
+    io.val("norm.count", count_);
+  }
 
  private:
   std::vector<double> mean_, m2_;
@@ -94,6 +101,11 @@ class MeanStdNormalizer {
   double mean(int j) const { return mean_[j]; }
   double var(int j) const { return var_[j]; }
   double count() const { return count_; }
+  void persist(sim::StateIO& io) {
+    io.vec("meanstd.mean", mean_);
+    io.vec("meanstd.var", var_);
+    io.val("meanstd.count", count_);
+  }
 
  private:
   std::vector<double> mean_, var_, bm_, bv_;

@@ -25,10 +25,6 @@ void declare_trainer_settings(Settings& s) {
       .def("is_clip", 10.0, "FDPI: per-step ratio clip [1/c, c]");
 }
 
-OffPolicyTrainer::OffPolicyTrainer(std::string env_id, OffPolicyAlgorithm<float>& algo, const Settings& settings,
-                                   uint64_t seed)
-    : env_id_(std::move(env_id)), algo_(algo), s_(settings), seed_(seed) {}
-
 void to_env_action(const sim::EnvSpec& spec, const float* u, float* a) {
   for (int j = 0; j < spec.act_dim; ++j) a[j] = spec.act_low[j] + (u[j] + 1.f) * 0.5f * (spec.act_high[j] - spec.act_low[j]);
 }
@@ -63,6 +59,47 @@ EvalRow evaluate_policy(const std::string& env_id, uint64_t seed, long steps, in
   return row;
 }
 
+OffPolicyTrainer::OffPolicyTrainer(std::string env_id, OffPolicyAlgorithm<float>& algo, const Settings& settings,
+                                   uint64_t seed)
+    : env_id_(std::move(env_id)), algo_(algo), s_(settings), seed_(seed),
+      venv_(env_id_, s_.integer("num_envs"), sim::derive_seed(seed_, 1), s_.integer("threads")),
+      n_envs_(s_.integer("num_envs")), od_(venv_.spec().obs_dim), ad_(venv_.spec().act_dim),
+      buffer_{size_t(s_["buffer"]), od_, ad_, sim::derive_seed(seed_, 2)}, act_rng_(sim::derive_seed(seed_, 3)),
+      dual_{size_t(s_["fea_window"]), s_["dual_threshold"]}, lw_(n_envs_), X_(n_envs_, od_),
+      metric_names_(algo_.metric_names()), metric_sum_(metric_names_.size(), 0.0), ep_ret_(n_envs_, 0),
+      ep_cost_(n_envs_, 0), next_eval_(long(s_["eval_every"])), U_(n_envs_, ad_), Ud_(n_envs_, ad_),
+      eps_(n_envs_, ad_), ratio_p_(n_envs_), ratio_d_(n_envs_), act_(size_t(n_envs_) * ad_), env_act_(act_.size()) {
+  for (auto& w : lw_) {
+    w.beta = s_["is_beta"];
+    w.hi = std::log(s_["is_clip"]);
+    w.lo = -w.hi;
+  }
+  venv_.reset();
+  std::copy(venv_.obs(), venv_.obs() + size_t(n_envs_) * od_, X_.data());
+}
+
+void OffPolicyTrainer::persist(sim::StateIO& io) {
+  algo_.persist(io);
+  venv_.persist(io);
+  buffer_.persist(io);
+  io.val("act_rng", act_rng_);
+  dual_.persist(io);
+  for (auto& w : lw_) io.val("log_weight", w.value);
+  io.dense("obs", X_);
+  io.vec("metric_sum", metric_sum_);
+  io.vec("ep_ret", ep_ret_);
+  io.vec("ep_cost", ep_cost_);
+  long counters[11] = {metric_n_, steps_, updates_, next_eval_, dual_steps_, iters_, last_row_, fea_n_, train_eps_, 0, 0};
+  double sums[4] = {fea_sum_, train_ret_, train_cost_, 0};
+  if (!io.loading()) sums[3] = elapsed_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  io.val("counters", counters);
+  io.val("sums", sums);
+  if (!io.loading()) return;
+  metric_n_ = counters[0], steps_ = counters[1], updates_ = counters[2], next_eval_ = counters[3];
+  dual_steps_ = counters[4], iters_ = counters[5], last_row_ = counters[6], fea_n_ = counters[7], train_eps_ = counters[8];
+  fea_sum_ = sums[0], train_ret_ = sums[1], train_cost_ = sums[2], elapsed_ = sums[3];
+}
+
 EvalRow OffPolicyTrainer::evaluate(long steps, long updates) {
   const int obs = sim::find_env(env_id_)->spec.obs_dim, act = sim::find_env(env_id_)->spec.act_dim;
   nn::Mat<float> X(1, obs), U, eps = nn::Mat<float>::Zero(1, act);
@@ -75,147 +112,132 @@ EvalRow OffPolicyTrainer::evaluate(long steps, long updates) {
   return row;
 }
 
-void OffPolicyTrainer::run(const std::function<void(const EvalRow&)>& on_eval,
-                           const std::function<void(long)>& on_tick) {
+void OffPolicyTrainer::emit(long at, const std::function<void(const EvalRow&)>& on_eval) {
+  EvalRow row = evaluate(at, updates_);
+  const double secs = elapsed_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  row.time_total = secs;
+  row.fps = secs > 0 ? double(at) / secs : 0;
+  row.feasible_ratio = fea_n_ ? fea_sum_ / fea_n_ : 0;
+  row.dual_active = iters_ ? double(dual_steps_) / double(iters_) : 0;
+  row.violation_share = buffer_.violation_share();
+  row.train_ret = train_eps_ ? train_ret_ / train_eps_ : 0;
+  row.train_cost = train_eps_ ? train_cost_ / train_eps_ : 0;
+  for (size_t k = 0; k < metric_names_.size(); ++k)
+    row.metrics.emplace_back(metric_names_[k], metric_n_ ? metric_sum_[k] / double(metric_n_) : 0.0);
+  std::fill(metric_sum_.begin(), metric_sum_.end(), 0.0);
+  metric_n_ = 0;
+  last_row_ = at;
+  fea_sum_ = 0;
+  fea_n_ = 0;
+  dual_steps_ = iters_ = 0;
+  train_ret_ = train_cost_ = 0;
+  train_eps_ = 0;
+  if (on_eval) on_eval(row);
+}
+
+bool OffPolicyTrainer::run(const std::function<void(const EvalRow&)>& on_eval, const std::function<void(long)>& on_tick,
+                           const SafePoint& pause) {
   // updates run Eigen single-threaded: its threaded GEMM allocates per product and splits
   // the work by thread count (results would depend on it)
   Eigen::setNbThreads(1);
   const long total = long(s_["steps"]), warmup = long(s_["warmup"]), eval_every = long(s_["eval_every"]);
-  const int n_envs = s_.integer("num_envs"), batch = s_.integer("batch");
+  const int n_envs = n_envs_, batch = s_.integer("batch"), od = od_, ad = ad_;
   const float reward_scale = float(s_["reward_scale"]);
-  sim::VecEnv venv(env_id_, n_envs, sim::derive_seed(seed_, 1), s_.integer("threads"));
-  const sim::EnvSpec& spec = venv.spec();
-  const int od = spec.obs_dim, ad = spec.act_dim;
-  ReplayBuffer buffer{size_t(s_["buffer"]), od, ad, sim::derive_seed(seed_, 2)};
-  sim::Rng act_rng(sim::derive_seed(seed_, 3));
+  const sim::EnvSpec& spec = venv_.spec();
   const bool dual_algo = algo_.has_dual();
-  DualSwitch dual{size_t(s_["fea_window"]), s_["dual_threshold"]};
-  std::vector<LogWeight> lw(n_envs);
-  for (auto& w : lw) {
-    w.beta = s_["is_beta"];
-    w.hi = std::log(s_["is_clip"]);
-    w.lo = -w.hi;
-  }
+  t0_ = std::chrono::steady_clock::now();
+  auto& X = X_;
+  auto& U = U_;
+  auto& eps = eps_;
+  auto& act = act_;
 
-  nn::Mat<float> X(n_envs, od), U(n_envs, ad), Ud(n_envs, ad), eps(n_envs, ad);
-  std::vector<float> ratio_p(n_envs), ratio_d(n_envs), act(size_t(n_envs) * ad), env_act(act.size());
-  Batch<float> b;
-  Metrics m;
-  // running sums of the update metrics, aligned with the algorithm's metric order
-  const std::vector<std::string> metric_names = algo_.metric_names();
-  std::vector<double> metric_sum(metric_names.size(), 0.0);
-  long metric_n = 0;
-  venv.reset();
-  std::copy(venv.obs(), venv.obs() + size_t(n_envs) * od, X.data());
-
-  const auto t0 = std::chrono::steady_clock::now();
-  long steps = 0, updates = 0, next_eval = eval_every, dual_steps = 0, iters = 0, last_row = -1;
-  double fea_sum = 0, train_ret = 0, train_cost = 0;
-  long fea_n = 0, train_eps = 0;
-  std::vector<double> ep_ret(n_envs, 0), ep_cost(n_envs, 0);
-  auto emit = [&](long at) {
-    EvalRow row = evaluate(at, updates);
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    row.time_total = secs;
-    row.fps = secs > 0 ? double(at) / secs : 0;
-    row.feasible_ratio = fea_n ? fea_sum / fea_n : 0;
-    row.dual_active = iters ? double(dual_steps) / double(iters) : 0;
-    row.violation_share = buffer.violation_share();
-    row.train_ret = train_eps ? train_ret / train_eps : 0;
-    row.train_cost = train_eps ? train_cost / train_eps : 0;
-    for (size_t k = 0; k < metric_names.size(); ++k)
-      row.metrics.emplace_back(metric_names[k], metric_n ? metric_sum[k] / double(metric_n) : 0.0);
-    std::fill(metric_sum.begin(), metric_sum.end(), 0.0);
-    metric_n = 0;
-    last_row = at;
-    fea_sum = 0;
-    fea_n = 0;
-    dual_steps = iters = 0;
-    train_ret = train_cost = 0;
-    train_eps = 0;
-    on_eval(row);
-  };
-
-  while (steps < total) {
+  while (steps_ < total) {
     // act: uniform random during warm-up, then the primal (and dual) policies
-    const bool learning = steps >= warmup;
-    const bool dual_on = learning && dual_algo && dual.active();
+    const bool learning = steps_ >= warmup;
+    const bool dual_on = learning && dual_algo && dual_.active();
     if (!learning) {
-      for (float& x : act) x = float(act_rng.uniform(-1.0, 1.0));
+      for (float& x : act) x = float(act_rng_.uniform(-1.0, 1.0));
     } else {
-      for (Eigen::Index i = 0; i < eps.size(); ++i) eps.data()[i] = float(act_rng.normal());
+      for (Eigen::Index i = 0; i < eps.size(); ++i) eps.data()[i] = float(act_rng_.normal());
       if (dual_on) {
-        algo_.act_pair(X, eps, U, Ud, ratio_p.data(), ratio_d.data());
-        U.row(n_envs - 1) = Ud.row(n_envs - 1);  // the last env acts with π_d
+        algo_.act_pair(X, eps, U, Ud_, ratio_p_.data(), ratio_d_.data());
+        U.row(n_envs - 1) = Ud_.row(n_envs - 1);  // the last env acts with π_d
       } else {
         algo_.act(X, eps, false, U);
       }
       std::copy(U.data(), U.data() + U.size(), act.data());
     }
-    ++iters;
-    dual_steps += dual_on;
+    ++iters_;
+    dual_steps_ += dual_on;
     // env actions: [−1, 1] rescaled to the env's bounds (the buffer keeps u)
-    for (int i = 0; i < n_envs; ++i) to_env_action(spec, &act[size_t(i) * ad], &env_act[size_t(i) * ad]);
-    venv.step(env_act.data());
+    for (int i = 0; i < n_envs; ++i) to_env_action(spec, &act[size_t(i) * ad], &env_act_[size_t(i) * ad]);
+    venv_.step(env_act_.data());
 
     for (int i = 0; i < n_envs; ++i) {
-      const float* x2 = venv.done(i) ? venv.final_obs() + size_t(i) * od : venv.obs() + size_t(i) * od;
-      const float c = venv.costs()[i] > 0 ? 1.f : 0.f;  // binary training cost
+      const float* x2 = venv_.done(i) ? venv_.final_obs() + size_t(i) * od : venv_.obs() + size_t(i) * od;
+      const float c = venv_.costs()[i] > 0 ? 1.f : 0.f;  // binary training cost
       // stored weights: primal env carries L_p, the dual env L_d (spec §16); while the dual
       // policy is off every env acts with π_p and all log-weights are 0
       const bool is_dual_env = dual_algo && i == n_envs - 1;
-      if (!dual_on) lw[i].reset();
-      const float lp = is_dual_env ? 0.f : lw[i].stored(), ld = is_dual_env ? lw[i].stored() : 0.f;
-      buffer.add(&X(i, 0), &act[size_t(i) * ad], x2, venv.rewards()[i] * reward_scale, c, venv.terminated(i), lp,
-                 ld, dual_on && is_dual_env);
-      if (dual_on) lw[i].advance(is_dual_env ? ratio_d[i] : ratio_p[i]);
-      ep_ret[i] += venv.rewards()[i];
-      ep_cost[i] += venv.costs()[i];
-      if (venv.done(i)) {
-        lw[i].reset();
-        train_ret += ep_ret[i];
-        train_cost += ep_cost[i];
-        ++train_eps;
-        ep_ret[i] = ep_cost[i] = 0;
+      if (!dual_on) lw_[i].reset();
+      const float lp = is_dual_env ? 0.f : lw_[i].stored(), ld = is_dual_env ? lw_[i].stored() : 0.f;
+      buffer_.add(&X(i, 0), &act[size_t(i) * ad], x2, venv_.rewards()[i] * reward_scale, c, venv_.terminated(i), lp,
+                  ld, dual_on && is_dual_env);
+      if (dual_on) lw_[i].advance(is_dual_env ? ratio_d_[i] : ratio_p_[i]);
+      ep_ret_[i] += venv_.rewards()[i];
+      ep_cost_[i] += venv_.costs()[i];
+      if (venv_.done(i)) {
+        lw_[i].reset();
+        train_ret_ += ep_ret_[i];
+        train_cost_ += ep_cost_[i];
+        ++train_eps_;
+        ep_ret_[i] = ep_cost_[i] = 0;
       }
     }
-    std::copy(venv.obs(), venv.obs() + size_t(n_envs) * od, X.data());
-    steps += n_envs;
+    std::copy(venv_.obs(), venv_.obs() + size_t(n_envs) * od, X.data());
+    steps_ += n_envs;
 
     // one update per iteration after the warm-up
-    if (steps > warmup && long(buffer.size()) >= batch) {
-      buffer.sample(batch, b);
-      m.clear();
-      algo_.update(b, m);
-      ++updates;
-      for (int k = 0; k < m.n; ++k) {
-        if (!std::isfinite(m.values[k]))
-          throw NonFinite(std::string("loss '") + m.names[k] + "' is not finite at update " + std::to_string(updates) +
-                          " (env step " + std::to_string(steps) + ")");
-        for (size_t j = 0; j < metric_names.size(); ++j)
-          if (metric_names[j] == m.names[k]) metric_sum[j] += m.values[k];
+    if (steps_ > warmup && long(buffer_.size()) >= batch) {
+      buffer_.sample(batch, b_);
+      m_.clear();
+      algo_.update(b_, m_);
+      ++updates_;
+      for (int k = 0; k < m_.n; ++k) {
+        if (!std::isfinite(m_.values[k]))
+          throw NonFinite(std::string("loss '") + m_.names[k] + "' is not finite at update " +
+                          std::to_string(updates_) + " (env step " + std::to_string(steps_) + ")");
+        for (size_t j = 0; j < metric_names_.size(); ++j)
+          if (metric_names_[j] == m_.names[k]) metric_sum_[j] += m_.values[k];
       }
-      ++metric_n;
+      ++metric_n_;
       const double fr = algo_.feasible_ratio();
-      dual.push(fr);
-      fea_sum += fr;
-      ++fea_n;
-      if (updates % 1000 == 0) {
+      dual_.push(fr);
+      fea_sum_ += fr;
+      ++fea_n_;
+      if (updates_ % 1000 == 0) {
         try {
           check_finite(algo_);
         } catch (const NonFinite& e) {
-          throw NonFinite(std::string(e.what()) + " at update " + std::to_string(updates) + " (env step " +
-                          std::to_string(steps) + ")");
+          throw NonFinite(std::string(e.what()) + " at update " + std::to_string(updates_) + " (env step " +
+                          std::to_string(steps_) + ")");
         }
       }
     }
-    if (on_tick) on_tick(steps);
-    if (steps >= next_eval) {
-      emit(steps);
-      next_eval += eval_every;
+    if (on_tick) on_tick(steps_);
+    bool evaluated = false;
+    if (steps_ >= next_eval_) {
+      emit(steps_, on_eval);
+      next_eval_ += eval_every;
+      evaluated = true;
     }
+    if (steps_ >= total && last_row_ != steps_) {
+      emit(steps_, on_eval);  // a final row when the last one was not on the grid
+      evaluated = true;
+    }
+    if (pause && steps_ < total && pause(evaluated)) return false;
   }
-  if (last_row != steps) emit(steps);  // a final row when the last one was not on the grid
+  return true;
 }
 
 }  // namespace fdpi::rl

@@ -5,6 +5,7 @@
 // π_d while the running feasible ratio (window 1000) exceeds d = 0.95, both policies share
 // the noise ε, and β-decayed clipped log importance weights are stored with each sample.
 #pragma once
+#include <chrono>
 #include <deque>
 #include <functional>
 #include <string>
@@ -14,6 +15,7 @@
 #include "rl/algo/algorithm.hpp"
 #include "rl/algo/settings.hpp"
 #include "sim/core/env.hpp"
+#include "sim/core/vec_env.hpp"
 
 namespace fdpi::rl {
 
@@ -62,6 +64,12 @@ class DualSwitch {
     }
   }
   bool active() const { return !q_.empty() && sum_ / double(q_.size()) > threshold_; }
+  void persist(sim::StateIO& io) {
+    std::vector<double> w(q_.begin(), q_.end());
+    io.vec("dual.window", w, false);
+    io.val("dual.sum", sum_);
+    if (io.loading()) q_.assign(w.begin(), w.end());
+  }
 
  private:
   size_t window_;
@@ -69,19 +77,61 @@ class DualSwitch {
   std::deque<double> q_;
 };
 
-class OffPolicyTrainer {
+// A safe point of a trainer's loop (between iterations, or between epochs for the
+// on-policy family): the place where a checkpoint can be taken and the trial stopped.
+// `evaluated` says a progress row was just emitted. Returning true stops the trainer there.
+using SafePoint = std::function<bool(bool evaluated)>;
+
+// the interface the CLI's checkpointing drives
+class Trainer {
  public:
+  virtual ~Trainer() = default;
+  // everything needed to continue the trial bit for bit, but the replay records
+  virtual void persist(sim::StateIO& io) = 0;
+  // the replay ring whose records the checkpoint's log keeps (nullptr: none)
+  virtual RecordRing* replay() = 0;
+};
+
+class OffPolicyTrainer final : public Trainer {
+ public:
+  // builds the envs, the replay and the loop state, and resets the envs
   OffPolicyTrainer(std::string env_id, OffPolicyAlgorithm<float>& algo, const Settings& settings, uint64_t seed);
-  // trains for settings["steps"] samples; on_eval gets one row per evaluation, on_tick the
-  // sample count after each iteration. Throws NonFinite when a loss or parameter breaks.
-  void run(const std::function<void(const EvalRow&)>& on_eval, const std::function<void(long)>& on_tick);
+  // trains until settings["steps"] samples; on_eval gets one row per evaluation, on_tick the
+  // sample count after each iteration. Returns false when `pause` stopped it at a safe
+  // point (run() continues from there), true when finished. Throws NonFinite when a loss
+  // or parameter breaks.
+  bool run(const std::function<void(const EvalRow&)>& on_eval, const std::function<void(long)>& on_tick,
+           const SafePoint& pause = {});
+  void persist(sim::StateIO& io) override;
+  RecordRing* replay() override { return &buffer_; }
 
  private:
   EvalRow evaluate(long steps, long updates);
+  void emit(long at, const std::function<void(const EvalRow&)>& on_eval);
   std::string env_id_;
   OffPolicyAlgorithm<float>& algo_;
   const Settings& s_;
   uint64_t seed_;
+  // the loop's state (all of it is in checkpoints)
+  sim::VecEnv venv_;
+  int n_envs_, od_, ad_;
+  ReplayBuffer buffer_;
+  sim::Rng act_rng_;
+  DualSwitch dual_;
+  std::vector<LogWeight> lw_;
+  nn::Mat<float> X_;
+  std::vector<std::string> metric_names_;
+  std::vector<double> metric_sum_, ep_ret_, ep_cost_;
+  long metric_n_ = 0, steps_ = 0, updates_ = 0, next_eval_ = 0, dual_steps_ = 0, iters_ = 0, last_row_ = -1;
+  double fea_sum_ = 0, train_ret_ = 0, train_cost_ = 0;
+  long fea_n_ = 0, train_eps_ = 0;
+  double elapsed_ = 0;  // seconds trained before this process (resumed trials)
+  std::chrono::steady_clock::time_point t0_;
+  // workspaces
+  nn::Mat<float> U_, Ud_, eps_;
+  std::vector<float> ratio_p_, ratio_d_, act_, env_act_;
+  Batch<float> b_;
+  Metrics m_;
 };
 
 }  // namespace fdpi::rl

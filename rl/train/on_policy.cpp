@@ -11,32 +11,50 @@ namespace fdpi::rl {
 
 OnPolicyTrainer::OnPolicyTrainer(const std::string& env_id, OnPolicyAlgorithm<float>& algo, const Settings& s,
                                  uint64_t seed)
-    : env_id_(env_id), algo_(algo), s_(s), seed_(seed) {}
+    : env_id_(env_id), algo_(algo), s_(s), seed_(seed), env_(sim::make_env(env_id)),
+      noise_(sim::derive_seed(seed_, 3)), norm_(env_->spec().obs_dim), rnorm_(1), cnorm_(1) {
+  env_->seed(sim::derive_seed(seed_, 0));
+}
 
-void OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) {
-  auto env = sim::make_env(env_id_);
+void OnPolicyTrainer::persist(sim::StateIO& io) {
+  algo_.persist(io);
+  io.val("env.stream", env_->stream());  // the env restarts at every epoch: its stream is its state
+  io.val("noise", noise_);
+  norm_.persist(io);
+  rnorm_.persist(io);
+  cnorm_.persist(io);
+  io.val("epoch", epoch_);
+  io.val("steps", steps_);
+  double secs = io.loading() ? 0 : elapsed_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  io.val("elapsed", secs);
+  if (io.loading()) elapsed_ = secs;
+}
+
+bool OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch, const SafePoint& pause) {
+  sim::Env* env = env_.get();
   const auto& spec = env->spec();
-  env->seed(sim::derive_seed(seed_, 0));
-  sim::Rng noise(sim::derive_seed(seed_, 3));
+  sim::Rng& noise = noise_;
   const int per_epoch = s_.integer("steps_per_epoch");
   const long total = long(s_["steps"]);
   const int epochs = int(std::max(1L, total / per_epoch));
   const bool norm_obs = s_.flag("obs_normalize");
+  RunningNormalizer &norm = norm_, &rnorm = rnorm_, &cnorm = cnorm_;
   RolloutBuffer buf(per_epoch, spec.obs_dim, spec.act_dim, s_["gamma"], s_["lam"], s_["lam_c"]);
-  RunningNormalizer norm(spec.obs_dim), rnorm(1), cnorm(1);
   // per-step reward / cost normalisers (IPO's defaults; logged returns stay raw)
   const bool norm_r = s_.has("reward_normalize") && s_.flag("reward_normalize");
   const bool norm_c = s_.has("cost_normalize") && s_.flag("cost_normalize");
   RolloutBatch<float> batch;
   std::vector<float> raw(spec.obs_dim), x(spec.obs_dim), u(spec.act_dim), fin(spec.obs_dim);
-  const auto t0 = std::chrono::steady_clock::now();
-  long steps = 0;
+  t0_ = std::chrono::steady_clock::now();
+  const auto t0 = t0_;
+  long& steps = steps_;
   Metrics m;
   auto observe = [&](const float* o, float* out) {
     if (norm_obs) norm.normalize(o, out);
     else std::copy(o, o + spec.obs_dim, out);
   };
-  for (int ep = 0; ep < epochs; ++ep) {
+  while (epoch_ < epochs) {
+    const int ep = epoch_;
     // the env restarts with every epoch: no trajectory spans two
     env->reset(raw.data());
     observe(raw.data(), x.data());
@@ -80,6 +98,8 @@ void OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) 
     m.clear();
     algo_.update(batch, mean_cost, m);
     algo_.end_epoch(ep, epochs);
+    ++epoch_;
+    const bool evaluated = (ep + 1) % std::max(1, s_.integer("eval_every")) == 0 || ep + 1 == epochs;
     if ((ep + 1) % std::max(1, s_.integer("eval_every")) == 0 || ep + 1 == epochs) {
       EpochRow row;
       row.steps = steps;
@@ -90,7 +110,7 @@ void OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) 
       row.ep_len = finished ? sum_len / finished : nan;
       row.value_r = sum_vr / per_epoch;
       row.value_c = sum_vc / per_epoch;
-      row.time_total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      row.time_total = elapsed_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       row.fps = steps / row.time_total;
       for (const auto& name : algo_.metric_names()) {
         double v = nan;
@@ -100,7 +120,9 @@ void OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch) 
       }
       on_epoch(row);
     }
+    if (pause && epoch_ < epochs && pause(evaluated)) return false;
   }
+  return true;
 }
 
 }  // namespace fdpi::rl

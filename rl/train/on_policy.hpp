@@ -5,12 +5,18 @@
 // the Gaussian samples, unclipped in the buffer (the env clips). Episode return and cost
 // are the raw, finished episodes of the epoch.
 #pragma once
+#include <chrono>
 #include <functional>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include <memory>
+
 #include "rl/algo/policy_gradient.hpp"
+#include "rl/train/normalizer.hpp"
+#include "rl/train/off_policy.hpp"
+#include "sim/core/env.hpp"
 
 namespace fdpi::rl {
 
@@ -24,17 +30,28 @@ struct EpochRow {
   std::vector<std::pair<std::string, double>> metrics;
 };
 
-class OnPolicyTrainer {
+class OnPolicyTrainer final : public Trainer {
  public:
   OnPolicyTrainer(const std::string& env_id, OnPolicyAlgorithm<float>& algo, const Settings& s, uint64_t seed);
-  // run every epoch, calling on_epoch after each
-  void run(const std::function<void(const EpochRow&)>& on_epoch);
+  // run every epoch, calling on_epoch after each row; the safe points are the epoch ends
+  // (the env restarts with every epoch, so no episode is cut by a checkpoint). Returns
+  // false when `pause` stopped it, true when finished.
+  bool run(const std::function<void(const EpochRow&)>& on_epoch, const SafePoint& pause = {});
+  void persist(sim::StateIO& io) override;
+  RecordRing* replay() override { return nullptr; }
 
  private:
   std::string env_id_;
   OnPolicyAlgorithm<float>& algo_;
   Settings s_;
   uint64_t seed_;
+  std::unique_ptr<sim::Env> env_;
+  sim::Rng noise_;
+  RunningNormalizer norm_, rnorm_, cnorm_;
+  int epoch_ = 0;  // epochs done
+  long steps_ = 0;
+  double elapsed_ = 0;  // seconds trained before this process
+  std::chrono::steady_clock::time_point t0_;
 };
 
 }  // namespace fdpi::rl

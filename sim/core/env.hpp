@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "sim/core/rng.hpp"
+
 namespace fdpi::sim {
 
 struct EnvSpec {
@@ -47,6 +49,8 @@ class Env {
   virtual StepResult step(const float* action, float* obs) = 0;
   // steps taken in the current episode
   virtual int elapsed_steps() const = 0;
+  // this env's random stream (reset() and the task draw from it; checkpoints copy it)
+  virtual Rng& stream() = 0;
 };
 
 // Refuses an action with a NaN or inf entry, naming the env and the step.

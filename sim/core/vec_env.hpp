@@ -13,12 +13,19 @@
 // each env's action for up to k env steps, stopping at the end of its episode: reward and
 // cost are the sums, goal_met(i) is set if any of them reached a goal, substeps(i) counts
 // the env steps taken.
+//
+// Checkpoints (persist): an env's state is not serialised but rebuilt. Each env keeps the
+// copy of its random stream taken just before its last reset and the actions it has been
+// stepped with since (at most one episode); restoring sets the stream, resets and replays
+// the actions. Our simulators are deterministic, so this reproduces the env bit for bit;
+// the restored observations are compared with the saved ones and a mismatch is an error.
 #pragma once
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "sim/core/env.hpp"
+#include "sim/core/state_io.hpp"
 
 namespace fdpi::sim {
 
@@ -48,6 +55,9 @@ class VecEnv {
   int substeps(int i) const { return substeps_[i]; }
   Env& env(int i) { return *envs_[i]; }
 
+  // save, or (when io is loading) rebuild, every env's state as described above
+  void persist(StateIO& io);
+
  private:
   std::vector<std::unique_ptr<Env>> envs_;
   int threads_, repeat_ = 1;
@@ -55,6 +65,9 @@ class VecEnv {
   std::vector<float> obs_, final_obs_, reward_, cost_;
   std::vector<char> terminated_, truncated_, goal_met_;
   std::vector<int> substeps_;
+  std::vector<Rng> reset_stream_;            // each env's stream just before its last reset
+  std::vector<std::vector<float>> actions_;  // each env's actions since that reset
+  void reset_env(int i, float* obs);
 };
 
 }  // namespace fdpi::sim

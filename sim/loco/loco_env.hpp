@@ -19,6 +19,7 @@ class LocoEnv final : public Env {
   void reset(float* obs) override;
   StepResult step(const float* action, float* obs) override;
   int elapsed_steps() const override { return steps_; }
+  Rng& stream() override { return rng_; }
 
   // for tests and tools
   const Model& model() const { return *model_; }

@@ -80,6 +80,7 @@ class NavEnv final : public Env {
   void reset(float* obs) override;
   StepResult step(const float* action, float* obs) override;
   int elapsed_steps() const override { return steps_; }
+  Rng& stream() override { return rng_; }
 
   // inspection (tests, rendering, scripted policies)
   const Scene& scene() const { return scene_; }

@@ -21,6 +21,7 @@ class Pendulum final : public Env {
   const EnvSpec& spec() const override { return spec_; }
   void seed(uint64_t s) override { rng_.seed(s); }
   int elapsed_steps() const override { return steps_; }
+  Rng& stream() override { return rng_; }
 
   void reset(float* obs) override {
     th_ = rng_.uniform(-kPi, kPi);

@@ -1,19 +1,29 @@
 // fdpi run: train one trial and write an OmniSafe-style run folder:
-//   config.json   every setting, the seed, the binary's version
-//   progress.csv  one row per evaluation (TotalEnvSteps, Metrics/EpRet, Metrics/EpCost, ...)
+//   config.json    every setting, the seed, the binary's version
+//   progress.csv   one row per evaluation (TotalEnvSteps, Metrics/EpRet, Metrics/EpCost, ...)
 //   checkpoint.bin the final parameters (name, count, float32 values per vector)
-//   status.json   running / finished / failed, with the reason
-// fdpi algos: the algorithms with their settings and defaults.
+//   status.json    running / interrupted / finished / failed, with pid, host, start time
+//   state/         the durable checkpoints (rl/train/checkpoint.hpp) that --resume reads
+// fdpi run --resume DIR continues a trial from its newest checkpoint; SIGINT / SIGTERM
+// write a checkpoint, mark the trial interrupted and exit 128 + signal.
+// fdpi status DIR...: what each run folder holds (a "running" trial whose process is gone
+// shows as interrupted). fdpi algos: the algorithms with their settings.
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <Eigen/Core>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "rl/algo/registry.hpp"
+#include "rl/train/checkpoint.hpp"
 #include "rl/train/fcsrl_trainer.hpp"
 #include "rl/train/off_policy.hpp"
 #include "rl/train/on_policy.hpp"
@@ -23,140 +33,248 @@
 
 namespace fdpi::suite {
 using rl::Settings;
+namespace fs = std::filesystem;
 namespace {
 
-std::string json_str(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    o += c;
-  }
-  return o + "\"";
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void on_stop_signal(int sig) {
+  g_signal = sig;
+  std::signal(sig, SIG_DFL);  // a second signal ends the process at once
 }
 
-void write_status(const std::filesystem::path& dir, const std::string& status, const std::string& msg) {
-  std::ofstream f(dir / "status.json");
-  f << "{\"status\": " << json_str(status) << ", \"message\": " << json_str(msg) << "}\n";
+std::string host_name() {
+  char h[256] = {0};
+  if (gethostname(h, sizeof h - 1) != 0) return "unknown";
+  return h;
+}
+
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+// status.json, written atomically: status, message, pid, host, start time, last update
+struct Status {
+  fs::path dir;
+  std::string started = utc_now();
+  void write(const std::string& status, const std::string& msg) const {
+    nlohmann::json j = {{"status", status}, {"message", msg},      {"pid", long(getpid())},
+                        {"host", host_name()}, {"started", started}, {"updated", utc_now()}};
+    try {
+      rl::write_file_atomic(dir / "status.json", j.dump(2) + "\n");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "warning: %s\n", e.what());
+    }
+  }
+};
+
+// an exclusive lock on DIR/.lock for the trial's lifetime (released by the kernel when the
+// process dies, kill -9 included): the test of "is this trial still running"
+int lock_run_dir(const fs::path& dir) {
+  const fs::path p = dir / ".lock";
+  const int fd = ::open(p.c_str(), O_RDWR | O_CREAT, 0644);
+  if (fd < 0) throw std::runtime_error("cannot create " + p.string() + ": " + std::strerror(errno));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
+}
+bool run_dir_locked(const fs::path& dir) {
+  const int fd = ::open((dir / ".lock").c_str(), O_RDONLY);
+  if (fd < 0) return false;
+  const bool locked = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
+  if (!locked) ::flock(fd, LOCK_UN);
+  ::close(fd);
+  return locked;
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  std::ifstream f(p);
+  if (!f) throw std::runtime_error("cannot read " + p.string());
+  try {
+    return nlohmann::json::parse(f);
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(p.string() + " is not valid JSON: " + e.what());
+  }
+}
+
+void write_params(const fs::path& dir, const std::vector<std::pair<std::string, rl::nn::ParamVec<float>*>>& params) {
+  std::string b;
+  for (auto& [name, v] : params) {
+    const uint64_t n = v->size(), len = name.size();
+    b.append(reinterpret_cast<const char*>(&len), sizeof len);
+    b.append(name);
+    b.append(reinterpret_cast<const char*>(&n), sizeof n);
+    b.append(reinterpret_cast<const char*>(v->data()), n * sizeof(float));
+  }
+  rl::write_file_atomic(dir / "checkpoint.bin", b);
+}
+
+// One trial's durable run: the progress file, the checkpoint store and the safe-point hook
+// that writes checkpoints (at evaluations, every checkpoint_every seconds, on a signal).
+class Durable {
+ public:
+  Durable(const fs::path& dir, const Settings& s, rl::Trainer& t, const Status& st)
+      : dir_(dir), s_(s), trainer_(t), status_(st), store_(dir / "state") {}
+  ~Durable() {
+    if (csv_) std::fclose(csv_);
+  }
+
+  // load the newest checkpoint (if any) into the trainer and open progress.csv where it left off
+  void open(bool resume) {
+    uint64_t csv_bytes = 0;
+    if (resume) {
+      std::string note;
+      auto payload = store_.load(note);
+      if (!note.empty()) std::fprintf(stderr, "warning: %s\n", note.c_str());
+      if (payload) {
+        sim::StateIO r(*payload);
+        store_.read_position(r);
+        r.val("csv.bytes", csv_bytes);
+        trainer_.persist(r);
+        if (rl::RecordRing* ring = trainer_.replay()) store_.restore_ring(*ring);
+        if (!r.at_end()) throw sim::StateError("checkpoint has data the code does not read (another version?)");
+        resumed_ = true;
+      } else {
+        std::printf("no checkpoint in %s yet: the trial starts again from step 0\n", (dir_ / "state").c_str());
+      }
+    }
+    const fs::path p = dir_ / "progress.csv";
+    if (fs::exists(p)) fs::resize_file(p, csv_bytes);  // rows after the checkpoint are written again
+    csv_ = std::fopen(p.c_str(), "ab");
+    if (!csv_) throw std::runtime_error("cannot open " + p.string() + ": " + std::strerror(errno));
+    header_ = csv_bytes > 0;
+    last_ = std::chrono::steady_clock::now();
+  }
+  bool resumed() const { return resumed_; }
+  std::FILE* csv() const { return csv_; }
+  bool& header() { return header_; }
+
+  void checkpoint() {
+    if (std::fflush(csv_) != 0 || ::fsync(fileno(csv_)) != 0)
+      throw std::runtime_error("cannot write " + (dir_ / "progress.csv").string() + ": " + std::strerror(errno));
+    uint64_t csv_bytes = uint64_t(std::ftell(csv_));
+    store_.save(trainer_.replay(), [&](sim::StateIO& w) {
+      w.val("csv.bytes", csv_bytes);
+      trainer_.persist(w);
+    });
+    last_ = std::chrono::steady_clock::now();
+  }
+
+  // the trainers' safe-point hook
+  rl::SafePoint hook() {
+    return [this](bool evaluated) {
+      const bool stop = g_signal != 0;
+      const double since = std::chrono::duration<double>(std::chrono::steady_clock::now() - last_).count();
+      const double every = s_["checkpoint_every"];
+      if (stop || (evaluated && s_.flag("checkpoint_at_eval")) || (every > 0 && since >= every)) checkpoint();
+      return stop;
+    };
+  }
+
+  const rl::CheckpointStats& stats() const { return store_.stats(); }
+
+ private:
+  fs::path dir_;
+  const Settings& s_;
+  rl::Trainer& trainer_;
+  const Status& status_;
+  rl::TrialStore store_;
+  std::FILE* csv_ = nullptr;
+  bool header_ = false, resumed_ = false;
+  std::chrono::steady_clock::time_point last_;
+};
+
+void put(std::FILE* f, const std::string& s) {
+  if (std::fputs(s.c_str(), f) < 0) throw std::runtime_error(std::string("cannot write progress.csv: ") + std::strerror(errno));
 }
 
 // a NaN/inf stopped the trial: everything written is kept, status failed, exit 3
-int trial_failed(const std::filesystem::path& dir, const std::string& out, const rl::NonFinite& e) {
-  write_status(dir, "failed", e.what());
+int trial_failed(const Status& st, const std::string& out, const rl::NonFinite& e) {
+  st.write("failed", e.what());
   std::fprintf(stderr, "error: trial stopped: %s; run folder %s kept, marked failed\n", e.what(), out.c_str());
   return 3;
 }
 
-void write_checkpoint(const std::filesystem::path& dir,
-                      const std::vector<std::pair<std::string, rl::nn::ParamVec<float>*>>& params) {
-  std::ofstream f(dir / "checkpoint.bin", std::ios::binary);
-  for (auto& [name, v] : params) {
-    const uint64_t n = v->size(), len = name.size();
-    f.write(reinterpret_cast<const char*>(&len), sizeof len);
-    f.write(name.data(), std::streamsize(len));
-    f.write(reinterpret_cast<const char*>(&n), sizeof n);
-    f.write(reinterpret_cast<const char*>(v->data()), std::streamsize(n * sizeof(float)));
-  }
+int interrupted(const Status& st, const std::string& out, long steps) {
+  const int sig = int(g_signal);
+  st.write("interrupted", std::string("stopped by ") + (sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal") +
+                              " at step " + std::to_string(steps) + "; fdpi run --resume continues it");
+  std::fprintf(stderr, "interrupted: checkpoint written at step %ld; continue with: fdpi run --resume %s\n", steps,
+               out.c_str());
+  return 128 + sig;
 }
 
-// the on-policy family: one progress row per epoch (OmniSafe's metric names)
-int run_on_policy(const std::string& algo, const std::string& env_id, const sim::EnvSpec& spec, const Settings& s,
-                  uint64_t seed, const std::filesystem::path& dir, const std::string& out) {
-  auto learner = rl::make_on_policy_algorithm(algo, spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
-  rl::OnPolicyTrainer trainer(env_id, *learner, s, seed);
-  std::ofstream csv(dir / "progress.csv");
-  csv << "TotalEnvSteps,Train/Epoch,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/Episodes,Value/reward,"
-         "Value/cost,Time/Total,Time/FPS";
-  for (const auto& k : learner->metric_names()) csv << "," << k;
-  csv << "\n";
-  std::printf("run %s on %s, seed %llu, %ld steps -> %s\n", algo.c_str(), env_id.c_str(), (unsigned long long)seed,
-              long(s["steps"]), out.c_str());
-  std::fflush(stdout);
-  auto on_epoch = [&](const rl::EpochRow& r) {
-    char line[512];
-    std::snprintf(line, sizeof line, "%ld,%d,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%.3f,%.1f", r.steps, r.epoch, r.ep_ret,
-                  r.ep_cost, r.ep_len, r.episodes, r.value_r, r.value_c, r.time_total, r.fps);
-    csv << line;
-    for (const auto& [k, v] : r.metrics) {
-      std::snprintf(line, sizeof line, ",%.6g", v);
-      csv << line;
-    }
-    csv << "\n";
-    csv.flush();
-    std::printf("step %9ld  epoch %4d  EpRet %9.3f  EpCost %7.2f  EpLen %6.1f  fps %7.0f\n", r.steps, r.epoch,
-                r.ep_ret, r.ep_cost, r.ep_len, r.fps);
-    std::fflush(stdout);
-  };
-  try {
-    trainer.run(on_epoch);
-  } catch (const rl::NonFinite& e) {
-    csv.flush();
-    return trial_failed(dir, out, e);
-  }
-  write_checkpoint(dir, learner->parameters());
-  write_status(dir, "finished", "");
-  std::printf("finished: run folder %s\n", out.c_str());
-  return 0;
-}
-
-// the evaluated trainers (the FDPI off-policy family, FCSRL): one progress row per
-// evaluation; train(on_eval, on_tick) runs the trial and returns the parameters to save
-template <typename Train>
-int run_evaluated(const std::string& algo, const std::string& env_id, const Settings& s, uint64_t seed,
-                  const std::filesystem::path& dir, const std::string& out, Train&& train) {
-  std::ofstream csv(dir / "progress.csv");
-  bool header = false;
-  const bool tty = isatty(fileno(stdout));
-  const long total = long(s["steps"]);
-  const auto t0 = std::chrono::steady_clock::now();
-  std::printf("run %s on %s, seed %llu, %ld steps -> %s\n", algo.c_str(), env_id.c_str(), (unsigned long long)seed,
-              total, out.c_str());
-  std::fflush(stdout);
-  auto on_eval = [&](const rl::EvalRow& r) {
-    if (!header) {
-      csv << "TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/EpRet,Train/EpCost,Time/Total,Time/FPS,"
-             "Train/Updates,FeasibleRatio,DualActive,ViolationShare";
-      for (const auto& [k, v] : r.metrics) csv << "," << k;
-      csv << "\n";
-      header = true;
+// the evaluated trainers' progress rows (the FDPI off-policy family, FCSRL)
+struct EvalWriter {
+  Durable& d;
+  bool tty;
+  long total;
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  long last_bar = 0, steps = 0;
+  void row(const rl::EvalRow& r) {
+    steps = r.steps;
+    if (!d.header()) {
+      std::string h = "TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/EpRet,Train/EpCost,Time/Total,"
+                      "Time/FPS,Train/Updates,FeasibleRatio,DualActive,ViolationShare";
+      for (const auto& [k, v] : r.metrics) h += "," + k;
+      put(d.csv(), h + "\n");
+      d.header() = true;
     }
     char line[512];
     std::snprintf(line, sizeof line, "%ld,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f,%.1f,%ld,%.6g,%.6g,%.6g", r.steps, r.ep_ret,
                   r.ep_cost, r.ep_len, r.train_ret, r.train_cost, r.time_total, r.fps, r.updates, r.feasible_ratio,
                   r.dual_active, r.violation_share);
-    csv << line;
+    std::string s = line;
     for (const auto& [k, v] : r.metrics) {
       std::snprintf(line, sizeof line, ",%.6g", v);
-      csv << line;
+      s += line;
     }
-    csv << "\n";
-    csv.flush();
+    put(d.csv(), s + "\n");
+    std::fflush(d.csv());
     if (tty) std::printf("\r\033[K");
     std::printf("step %9ld  EpRet %9.3f  EpCost %7.2f  EpLen %6.1f  fps %7.0f\n", r.steps, r.ep_ret, r.ep_cost, r.ep_len,
                 r.fps);
     std::fflush(stdout);
-  };
-  long last_bar = 0;
-  auto on_tick = [&](long steps) {
-    if (!tty || steps - last_bar < 1000) return;
-    last_bar = steps;
+  }
+  void tick(long s) {
+    steps = s;
+    if (!tty || s - last_bar < 1000) return;
+    last_bar = s;
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double frac = double(steps) / double(total);
+    const double frac = double(s) / double(total);
     const double eta = frac > 0 ? secs * (1 - frac) / frac : 0;
     const int w = 30, filled = int(frac * w);
     std::printf("\r[%.*s%*s] %5.1f%%  %ld/%ld  ETA %4.0fs", filled, "##############################", w - filled, "",
-                100 * frac, steps, total, eta);
+                100 * frac, s, total, eta);
     std::fflush(stdout);
-  };
-  try {
-    write_checkpoint(dir, train(on_eval, on_tick));
-  } catch (const rl::NonFinite& e) {
-    csv.flush();
-    return trial_failed(dir, out, e);
   }
-  write_status(dir, "finished", "");
-  if (tty) std::printf("\r\033[K");
-  std::printf("finished: run folder %s\n", out.c_str());
-  return 0;
+};
+
+void on_policy_row(Durable& d, const std::vector<std::string>& names, const rl::EpochRow& r) {
+  if (!d.header()) {
+    std::string h = "TotalEnvSteps,Train/Epoch,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/Episodes,Value/reward,"
+                    "Value/cost,Time/Total,Time/FPS";
+    for (const auto& k : names) h += "," + k;
+    put(d.csv(), h + "\n");
+    d.header() = true;
+  }
+  char line[512];
+  std::snprintf(line, sizeof line, "%ld,%d,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%.3f,%.1f", r.steps, r.epoch, r.ep_ret, r.ep_cost,
+                r.ep_len, r.episodes, r.value_r, r.value_c, r.time_total, r.fps);
+  std::string s = line;
+  for (const auto& [k, v] : r.metrics) {
+    std::snprintf(line, sizeof line, ",%.6g", v);
+    s += line;
+  }
+  put(d.csv(), s + "\n");
+  std::fflush(d.csv());
+  std::printf("step %9ld  epoch %4d  EpRet %9.3f  EpCost %7.2f  EpLen %6.1f  fps %7.0f\n", r.steps, r.epoch, r.ep_ret,
+              r.ep_cost, r.ep_len, r.fps);
+  std::fflush(stdout);
 }
 
 Settings merged_settings(const std::string& algo) {
@@ -165,8 +283,150 @@ Settings merged_settings(const std::string& algo) {
     rl::declare_fcsrl_trainer_settings(s);
   else if (!rl::is_on_policy(algo))
     rl::declare_trainer_settings(s);
+  s.def("checkpoint_every", 600, "seconds between periodic checkpoints (0: only at evaluations and signals)")
+      .def("checkpoint_at_eval", 1, "1: write a checkpoint after every progress row");
   if (algo == "sac-fdpi-paper") s.set("is_beta=1", algo);  // eq. (8): an undecayed product
   return s;
+}
+
+// the trial itself, once the run folder, its settings and its lock are in place
+int run_trial(const std::string& algo, const std::string& env_id, const Settings& s, uint64_t seed, const fs::path& dir,
+              const std::string& out, bool resume, Status& st) {
+  Eigen::setNbThreads(1);
+  const sim::EnvSpec& spec = sim::find_env(env_id)->spec;
+  const bool tty = isatty(fileno(stdout));
+  g_signal = 0;
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  st.write("running", "");
+  std::printf("%s %s on %s, seed %llu, %ld steps -> %s\n", resume ? "resume" : "run", algo.c_str(), env_id.c_str(),
+              (unsigned long long)seed, long(s["steps"]), out.c_str());
+  std::fflush(stdout);
+
+  auto finish = [&](Durable& d, bool done, long steps, auto params) {
+    if (!done) return interrupted(st, out, steps);
+    write_params(dir, params);
+    st.write("finished", "");
+    if (tty) std::printf("\r\033[K");
+    std::printf("finished: run folder %s\n", out.c_str());
+    (void)d;
+    return 0;
+  };
+  try {
+    if (rl::is_on_policy(algo)) {
+      auto learner = rl::make_on_policy_algorithm(algo, spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
+      rl::OnPolicyTrainer trainer(env_id, *learner, s, seed);
+      Durable d(dir, s, trainer, st);
+      d.open(resume);
+      const auto names = learner->metric_names();
+      long steps = 0;
+      const bool done = trainer.run(
+          [&](const rl::EpochRow& r) {
+            steps = r.steps;
+            on_policy_row(d, names, r);
+          },
+          d.hook());
+      return finish(d, done, steps, learner->parameters());
+    }
+    if (rl::is_fcsrl(algo)) {
+      auto learner = rl::make_fcsrl(spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
+      rl::FcsrlTrainer trainer(env_id, *learner, s, seed);
+      Durable d(dir, s, trainer, st);
+      d.open(resume);
+      EvalWriter w{d, tty, long(s["steps"])};
+      const bool done = trainer.run([&](const rl::EvalRow& r) { w.row(r); }, [&](long k) { w.tick(k); }, d.hook());
+      return finish(d, done, w.steps, learner->parameters());
+    }
+    auto learner = rl::make_algorithm(algo, spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
+    rl::OffPolicyTrainer trainer(env_id, *learner, s, seed);
+    Durable d(dir, s, trainer, st);
+    d.open(resume);
+    EvalWriter w{d, tty, long(s["steps"])};
+    const bool done = trainer.run([&](const rl::EvalRow& r) { w.row(r); }, [&](long k) { w.tick(k); }, d.hook());
+    return finish(d, done, w.steps, learner->parameters());
+  } catch (const rl::NonFinite& e) {
+    return trial_failed(st, out, e);
+  } catch (const std::exception& e) {
+    // an unwritable or full folder, a damaged checkpoint: the trial does not claim to be finished
+    st.write("failed", e.what());
+    throw;
+  }
+}
+
+void write_config(const fs::path& dir, const std::string& algo, const std::string& env_id, uint64_t seed,
+                  const Settings& s) {
+  nlohmann::ordered_json j;
+  j["algo"] = algo;
+  j["env"] = env_id;
+  j["seed"] = seed;
+  j["version"] = FDPI_VERSION;
+  nlohmann::ordered_json set = nlohmann::ordered_json::object();
+  for (const auto& [k, v] : s.values()) set[k] = v;  // doubles round-trip exactly
+  j["settings"] = set;
+  rl::write_file_atomic(dir / "config.json", j.dump(2) + "\n");
+}
+
+void validate(const std::string& algo, const Settings& s) {
+  if (rl::is_on_policy(algo)) {
+    if (s["steps"] < 1 || s["steps_per_epoch"] < 1 || s["batch"] < 1 || s["update_iters"] < 1 || s["eval_every"] < 1 ||
+        s["steps_per_epoch"] > s["steps"])
+      throw UsageError("fdpi run: steps, steps_per_epoch, batch, update_iters and eval_every must be >= 1, and "
+                       "steps_per_epoch <= steps");
+  } else if (rl::is_fcsrl(algo)) {
+    try {
+      rl::Fcsrl<float>::validate(s);
+    } catch (const rl::UnknownSetting& e) {
+      throw UsageError(std::string("fdpi run: ") + e.what());
+    }
+    if (s["steps"] < 1 || s["eval_every"] < 1 || s["eval_episodes"] < 1 || s["num_envs"] < 1 || s["batch"] < 1 ||
+        s["buffer"] < 1 || s["action_repeat"] < 1 || s["collect_per_step"] < 1 || s["warmup_episodes"] < 0)
+      throw UsageError("fdpi run: steps, eval_every, eval_episodes, num_envs, batch, buffer, action_repeat and "
+                       "collect_per_step must be >= 1, warmup_episodes >= 0");
+  } else if (s["steps"] < 1 || s["eval_every"] < 1 || s["num_envs"] < 1 || s["batch"] < 1 || s["buffer"] < s["batch"]) {
+    throw UsageError("fdpi run: steps, eval_every, num_envs and batch must be >= 1 and buffer >= batch");
+  }
+}
+
+int cmd_resume(const std::string& out) {
+  const fs::path dir(out);
+  if (!fs::exists(dir / "config.json"))
+    throw UsageError("fdpi run --resume: " + out + " holds no trial (no config.json)");
+  const nlohmann::json cfg = read_json(dir / "config.json");
+  std::string algo, env_id;
+  uint64_t seed = 0;
+  Settings s;
+  try {
+    algo = cfg.at("algo").get<std::string>();
+    env_id = cfg.at("env").get<std::string>();
+    seed = cfg.at("seed").get<uint64_t>();
+    s = merged_settings(algo);
+    for (const auto& [k, v] : cfg.at("settings").items()) s.set_value(k, v.get<double>(), algo);
+  } catch (const std::exception& e) {
+    throw UsageError("fdpi run --resume: " + (dir / "config.json").string() + " cannot be read back: " + e.what());
+  }
+  if (!sim::find_env(env_id)) sim::make_env(env_id);
+  if (fs::exists(dir / "status.json")) {
+    const nlohmann::json st = read_json(dir / "status.json");
+    const std::string status = st.value("status", "");
+    if (status == "finished") {
+      std::printf("%s: the trial is already finished; nothing to do\n", out.c_str());
+      return 0;
+    }
+  }
+  const int lock = lock_run_dir(dir);
+  if (lock < 0) {
+    std::string who;
+    if (fs::exists(dir / "status.json")) {
+      const nlohmann::json st = read_json(dir / "status.json");
+      who = " (pid " + std::to_string(st.value("pid", 0L)) + " on " + st.value("host", std::string("?")) + ")";
+    }
+    throw UsageError("fdpi run --resume: " + out + " is still running" + who);
+  }
+  Status st{dir};
+  if (fs::exists(dir / "status.json")) st.started = read_json(dir / "status.json").value("started", st.started);
+  const int rc = run_trial(algo, env_id, s, seed, dir, out, true, st);
+  ::close(lock);
+  return rc;
 }
 
 }  // namespace
@@ -179,6 +439,40 @@ int cmd_algos(const std::vector<std::string>& argv) {
     for (const auto& [k, v] : s.values()) std::printf("    %-16s %-10g %s\n", k.c_str(), v, s.docs().at(k).c_str());
   }
   return 0;
+}
+
+int cmd_status(const std::vector<std::string>& argv) {
+  if (argv.empty()) throw UsageError("fdpi status: name one or more run folders");
+  int rc = 0;
+  for (const auto& out : argv) {
+    const fs::path dir(out);
+    if (!fs::exists(dir / "config.json")) {
+      std::printf("%-40s missing (no config.json)\n", out.c_str());
+      rc = 1;
+      continue;
+    }
+    std::string status = "unknown", msg;
+    nlohmann::json st;
+    if (fs::exists(dir / "status.json")) {
+      st = read_json(dir / "status.json");
+      status = st.value("status", "unknown");
+      msg = st.value("message", "");
+    }
+    if (status == "running" && !run_dir_locked(dir)) {
+      status = "interrupted";
+      msg = "its process (pid " + std::to_string(st.value("pid", 0L)) + " on " + st.value("host", std::string("?")) +
+            ") is gone; fdpi run --resume continues it";
+    }
+    long rows = -1;
+    {
+      std::ifstream f(dir / "progress.csv");
+      std::string line;
+      while (std::getline(f, line)) ++rows;
+    }
+    std::printf("%-40s %-12s rows %ld%s%s\n", out.c_str(), status.c_str(), std::max(rows, 0L), msg.empty() ? "" : "  ",
+                msg.c_str());
+  }
+  return rc;
 }
 
 int cmd_run(const std::vector<std::string>& argv) {
@@ -194,7 +488,12 @@ int cmd_run(const std::vector<std::string>& argv) {
       rest.push_back(argv[i]);
     }
   }
-  const Args args(rest, {"algo", "env", "steps", "seed", "out"}, {}, "fdpi run");
+  const Args args(rest, {"algo", "env", "steps", "seed", "out", "resume"}, {}, "fdpi run");
+  if (args.has("resume")) {
+    if (args.has("algo") || args.has("env") || args.has("steps") || args.has("seed") || args.has("out") || !sets.empty())
+      throw UsageError("fdpi run --resume DIR takes no other option (the trial's config.json has them)");
+    return cmd_resume(args.str("resume", ""));
+  }
   const std::string algo = args.required("algo"), env_id = args.required("env");
   Settings s;
   try {
@@ -216,67 +515,29 @@ int cmd_run(const std::vector<std::string>& argv) {
   }
   if (args.has("steps")) s.set("steps=" + std::to_string(args.integer("steps", 0, 1, 1000000000)), algo);
   const uint64_t seed = args.seed("seed", 0);
-  if (rl::is_on_policy(algo)) {
-    if (s["steps"] < 1 || s["steps_per_epoch"] < 1 || s["batch"] < 1 || s["update_iters"] < 1 || s["eval_every"] < 1 ||
-        s["steps_per_epoch"] > s["steps"])
-      throw UsageError("fdpi run: steps, steps_per_epoch, batch, update_iters and eval_every must be >= 1, and "
-                       "steps_per_epoch <= steps");
-  } else if (rl::is_fcsrl(algo)) {
-    try {
-      rl::Fcsrl<float>::validate(s);
-    } catch (const rl::UnknownSetting& e) {
-      throw UsageError(std::string("fdpi run: ") + e.what());
-    }
-    if (s["steps"] < 1 || s["eval_every"] < 1 || s["eval_episodes"] < 1 || s["num_envs"] < 1 || s["batch"] < 1 ||
-        s["buffer"] < 1 || s["action_repeat"] < 1 || s["collect_per_step"] < 1 || s["warmup_episodes"] < 0)
-      throw UsageError("fdpi run: steps, eval_every, eval_episodes, num_envs, batch, buffer, action_repeat and "
-                       "collect_per_step must be >= 1, warmup_episodes >= 0");
-  } else if (s["steps"] < 1 || s["eval_every"] < 1 || s["num_envs"] < 1 || s["batch"] < 1 || s["buffer"] < s["batch"]) {
-    throw UsageError("fdpi run: steps, eval_every, num_envs and batch must be >= 1 and buffer >= batch");
-  }
+  validate(algo, s);
   // the default folder never overwrites an earlier run: runs/<algo>-<env>-s<seed>[-N]
   std::string out = args.str("out", "");
   if (out.empty()) {
     const std::string base = "runs/" + algo + "-" + env_id + "-s" + std::to_string(seed);
     out = base;
-    for (int n = 2; std::filesystem::exists(std::filesystem::path(out) / "progress.csv"); ++n)
+    for (int n = 2; fs::exists(fs::path(out) / "config.json") || fs::exists(fs::path(out) / "progress.csv"); ++n)
       out = base + "-" + std::to_string(n);
   }
-  const std::filesystem::path dir(out);
-  std::filesystem::create_directories(dir);
-  if (std::filesystem::exists(dir / "progress.csv"))
-    throw UsageError("fdpi run: " + out + " already holds a run (progress.csv); choose another --out");
-
-  {
-    std::ofstream f(dir / "config.json");
-    f << "{\n  \"algo\": " << json_str(algo) << ",\n  \"env\": " << json_str(env_id) << ",\n  \"seed\": " << seed
-      << ",\n  \"version\": " << json_str(FDPI_VERSION) << ",\n  \"settings\": {";
-    bool first = true;
-    for (const auto& [k, v] : s.values()) {
-      f << (first ? "\n" : ",\n") << "    " << json_str(k) << ": " << v;
-      first = false;
-    }
-    f << "\n  }\n}\n";
-  }
-  write_status(dir, "running", "");
-
-  Eigen::setNbThreads(1);
-  const sim::EnvSpec& spec = entry->spec;
-  if (rl::is_on_policy(algo)) return run_on_policy(algo, env_id, spec, s, seed, dir, out);
-  if (rl::is_fcsrl(algo)) {
-    auto learner = rl::make_fcsrl(spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
-    rl::FcsrlTrainer trainer(env_id, *learner, s, seed);
-    return run_evaluated(algo, env_id, s, seed, dir, out, [&](auto& on_eval, auto& on_tick) {
-      trainer.run(on_eval, on_tick);
-      return learner->parameters();
-    });
-  }
-  auto learner = rl::make_algorithm(algo, spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
-  rl::OffPolicyTrainer trainer(env_id, *learner, s, seed);
-  return run_evaluated(algo, env_id, s, seed, dir, out, [&](auto& on_eval, auto& on_tick) {
-    trainer.run(on_eval, on_tick);
-    return learner->parameters();
-  });
+  const fs::path dir(out);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw UsageError("fdpi run: cannot create the run folder " + out + ": " + ec.message());
+  if (fs::exists(dir / "progress.csv") || fs::exists(dir / "config.json"))
+    throw UsageError("fdpi run: " + out + " already holds a run; choose another --out (or fdpi run --resume " + out + ")");
+  if (::access(dir.c_str(), W_OK) != 0) throw UsageError("fdpi run: the run folder " + out + " is not writable");
+  const int lock = lock_run_dir(dir);
+  if (lock < 0) throw UsageError("fdpi run: " + out + " is in use by another trial");
+  write_config(dir, algo, env_id, seed, s);
+  Status st{dir};
+  const int rc = run_trial(algo, env_id, s, seed, dir, out, false, st);
+  ::close(lock);
+  return rc;
 }
 
 }  // namespace fdpi::suite
