@@ -209,8 +209,8 @@ void TrialStore::save(RecordRing* ring, const std::function<void(sim::StateIO&)>
   const auto t0 = std::chrono::steady_clock::now();
   stats_.appended = 0;
   if (ring) {
-    const uint64_t rec = ring->record_bytes() + kChunkHeader / kChunkRecords + 1;
-    if (log_bytes_ > 2 * ring->capacity() * rec + (1u << 20)) compact_log(*ring);
+    const uint64_t rec = ring->record_bytes() + 1;  // (+1: the chunk headers, generously)
+    if (log_bytes_ > 2 * ring->capacity() * rec + 4096) compact_log(*ring);
     else append_log(*ring);
   }
   sim::StateIO io;

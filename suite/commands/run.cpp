@@ -27,6 +27,7 @@
 #include "rl/train/fcsrl_trainer.hpp"
 #include "rl/train/off_policy.hpp"
 #include "rl/train/on_policy.hpp"
+#include "rl/train/trial_settings.hpp"
 #include "sim/core/registry.hpp"
 #include "suite/args.hpp"
 #include "suite/commands/commands.hpp"
@@ -277,17 +278,7 @@ void on_policy_row(Durable& d, const std::vector<std::string>& names, const rl::
   std::fflush(stdout);
 }
 
-Settings merged_settings(const std::string& algo) {
-  Settings s = rl::algo_settings(algo);
-  if (rl::is_fcsrl(algo))
-    rl::declare_fcsrl_trainer_settings(s);
-  else if (!rl::is_on_policy(algo))
-    rl::declare_trainer_settings(s);
-  s.def("checkpoint_every", 600, "seconds between periodic checkpoints (0: only at evaluations and signals)")
-      .def("checkpoint_at_eval", 1, "1: write a checkpoint after every progress row");
-  if (algo == "sac-fdpi-paper") s.set("is_beta=1", algo);  // eq. (8): an undecayed product
-  return s;
-}
+Settings merged_settings(const std::string& algo) { return rl::trial_settings(algo); }
 
 // the trial itself, once the run folder, its settings and its lock are in place
 int run_trial(const std::string& algo, const std::string& env_id, const Settings& s, uint64_t seed, const fs::path& dir,

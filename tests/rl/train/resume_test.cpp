@@ -1,0 +1,356 @@
+// Durable trials in process: every algorithm of every trainer family is stopped at safe
+// points, its state written through the TrialStore (checkpoint + replay log) and the
+// objects destroyed; fresh objects load the checkpoint and continue. The rows (all but the
+// wall-clock columns) and the final parameters must equal those of an uninterrupted run,
+// bit for bit. Also: the archive's refusals, the checkpoint rotation and the damaged-file
+// fallback, and the replay log's compaction when the ring wraps.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <set>
+
+#include "rl/algo/registry.hpp"
+#include "rl/train/checkpoint.hpp"
+#include "rl/train/fcsrl_trainer.hpp"
+#include "rl/train/off_policy.hpp"
+#include "rl/train/on_policy.hpp"
+#include "rl/train/trial_settings.hpp"
+#include "sim/core/registry.hpp"
+
+using namespace fdpi::rl;
+namespace fs = std::filesystem;
+using fdpi::sim::StateIO;
+
+namespace {
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("fdpi_resume_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// one row as the exact values a progress.csv row holds, wall-clock columns left out
+using Row = std::vector<double>;
+Row row_of(const EvalRow& r) {
+  Row v = {double(r.steps), double(r.updates), r.ep_ret,        r.ep_cost,     r.ep_len,
+           r.train_ret,     r.train_cost,      r.feasible_ratio, r.dual_active, r.violation_share};
+  for (const auto& [k, x] : r.metrics) v.push_back(x);
+  return v;
+}
+Row row_of(const EpochRow& r) {
+  Row v = {double(r.steps), double(r.epoch), r.ep_ret, r.ep_cost, r.ep_len, double(r.episodes), r.value_r, r.value_c};
+  for (const auto& [k, x] : r.metrics) v.push_back(x);
+  return v;
+}
+bool same(const Row& a, const Row& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (!(a[i] == b[i]) && !(std::isnan(a[i]) && std::isnan(b[i]))) return false;
+  return true;
+}
+
+using Params = std::vector<std::vector<float>>;
+template <typename A>
+Params params_of(A& a) {
+  Params p;
+  for (auto& [name, v] : a.parameters()) p.emplace_back(v->begin(), v->end());
+  return p;
+}
+
+// A trial of `algo` run in segments: each segment builds fresh learner and trainer
+// objects, loads the store's checkpoint (after the first), runs until the next stop point
+// (a safe-point count) and writes a checkpoint there. No stops: one uninterrupted run.
+struct Result {
+  std::vector<Row> rows;
+  Params params;
+  int safe_points = 0;
+};
+
+Result run_segments(const std::string& algo, const std::string& env, const Settings& s, std::vector<int> stops,
+                    const fs::path& dir) {
+  Result res;
+  const auto& spec = fdpi::sim::find_env(env)->spec;
+  TrialStore store(dir);
+  int seen = 0;  // safe points over all segments
+  for (size_t seg = 0; seg <= stops.size(); ++seg) {
+    const int stop_at = seg < stops.size() ? stops[seg] : -1;
+    auto load = [&](Trainer& t) {
+      if (seg == 0) return;
+      std::string note;
+      auto payload = store.load(note);
+      REQUIRE(payload);
+      StateIO r(*payload);
+      store.read_position(r);
+      int seen_saved = 0;
+      r.val("seen", seen_saved);
+      t.persist(r);
+      if (RecordRing* ring = t.replay()) store.restore_ring(*ring);
+      REQUIRE(r.at_end());
+      seen = seen_saved;
+    };
+    bool stopped = false;
+    auto pause = [&](Trainer& t) {
+      return [&, stop_at](bool) {
+        ++seen;
+        if (seen != stop_at) return false;
+        store.save(t.replay(), [&](StateIO& w) {
+          w.val("seen", seen);
+          t.persist(w);
+        });
+        stopped = true;
+        return true;
+      };
+    };
+    bool done = false;
+    if (is_on_policy(algo)) {
+      auto a = make_on_policy_algorithm(algo, spec.obs_dim, spec.act_dim, s, 5);
+      OnPolicyTrainer t(env, *a, s, 9);
+      load(t);
+      done = t.run([&](const EpochRow& r) { res.rows.push_back(row_of(r)); }, pause(t));
+      res.params = params_of(*a);
+    } else if (is_fcsrl(algo)) {
+      auto a = make_fcsrl(spec.obs_dim, spec.act_dim, s, 5);
+      FcsrlTrainer t(env, *a, s, 9);
+      load(t);
+      done = t.run([&](const EvalRow& r) { res.rows.push_back(row_of(r)); }, nullptr, pause(t));
+      res.params = params_of(*a);
+    } else {
+      auto a = make_algorithm(algo, spec.obs_dim, spec.act_dim, s, 5);
+      OffPolicyTrainer t(env, *a, s, 9);
+      load(t);
+      done = t.run([&](const EvalRow& r) { res.rows.push_back(row_of(r)); }, nullptr, pause(t));
+      res.params = params_of(*a);
+    }
+    CHECK(done == !stopped);
+    if (done) break;
+  }
+  res.safe_points = seen;
+  return res;
+}
+
+Settings small(const std::string& algo) {
+  Settings s = trial_settings(algo);
+  if (is_on_policy(algo)) {
+    s.set("steps=4000", algo);
+    s.set("steps_per_epoch=1000", algo);
+    s.set("hidden=16", algo);
+    s.set("update_iters=2", algo);
+  } else if (is_fcsrl(algo)) {
+    s.set("steps=3000", algo);
+    s.set("hidden=16", algo);
+    s.set("z_dim=8", algo);
+    s.set("batch=16", algo);
+    s.set("buckets=15", algo);
+    s.set("num_envs=4", algo);
+    s.set("warmup_episodes=2", algo);
+    s.set("collect_per_step=8", algo);
+    s.set("eval_every=1000", algo);
+    s.set("eval_episodes=1", algo);
+  } else {
+    s.set("steps=1000", algo);
+    s.set("hidden=16", algo);
+    s.set("batch=32", algo);
+    s.set("warmup=200", algo);
+    s.set("eval_every=300", algo);
+    s.set("eval_episodes=1", algo);
+    s.set("buffer=300", algo);  // smaller than the trial: the ring wraps between checkpoints
+    s.set("dual_threshold=-1", algo);  // FDPI's dual sampler (and IS weights) from the first update
+    s.set("fea_window=50", algo);
+  }
+  return s;
+}
+
+void check_resume(const std::string& algo, const std::string& env, const Settings& s, std::vector<int> stops) {
+  CAPTURE(algo);
+  CAPTURE(env);
+  const Result full = run_segments(algo, env, s, {}, fresh_dir(algo + "_full"));
+  REQUIRE(full.safe_points > stops.back());
+  const fs::path dir = fresh_dir(algo + "_seg");
+  const Result seg = run_segments(algo, env, s, stops, dir);
+  REQUIRE(full.rows.size() == seg.rows.size());
+  REQUIRE(!full.rows.empty());
+  for (size_t i = 0; i < full.rows.size(); ++i) {
+    CAPTURE(i);
+    CHECK(same(full.rows[i], seg.rows[i]));
+  }
+  CHECK(full.params == seg.params);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+
+TEST_CASE("every off-policy algorithm resumes bit-identically (navigation env, ring wrapping)") {
+  for (const auto& a : algorithms()) {
+    if (is_on_policy(a.id) || is_fcsrl(a.id)) continue;
+    // stops inside the warm-up, between evaluations, and right after one
+    check_resume(a.id, "SafetyPointGoal1-v0", small(a.id), {37, 151, 250, 330});
+  }
+}
+
+TEST_CASE("SAC resumes bit-identically on every locomotion robot (ODE state rebuilt by replay)") {
+  for (const char* env : {"SafetyHopperVelocity-v1", "SafetyHalfCheetahVelocity-v1", "SafetySwimmerVelocity-v1",
+                          "SafetyWalker2dVelocity-v1", "SafetyAntVelocity-v1", "SafetyHumanoidVelocity-v1"}) {
+    Settings s = small("sac");
+    s.set("steps=600", "sac");
+    s.set("eval_every=600", "sac");
+    check_resume("sac", env, s, {61, 160, 233});
+  }
+}
+
+TEST_CASE("every on-policy algorithm resumes bit-identically between epochs") {
+  for (const auto& a : algorithms()) {
+    if (!is_on_policy(a.id)) continue;
+    check_resume(a.id, "SafetyPointCircle1-v0", small(a.id), {1, 2});
+  }
+}
+
+TEST_CASE("FCSRL resumes bit-identically (warm-up, collection and gradient phases, pending episodes)") {
+  check_resume("fcsrl", "SafetyPointCircle1-v0", small("fcsrl"), {20, 90, 151, 200});
+}
+
+TEST_CASE("StateIO refuses a mismatched or truncated checkpoint, naming the item") {
+  StateIO w;
+  int a = 3;
+  std::vector<float> v = {1, 2, 3};
+  w.val("a", a);
+  w.vec("v", v);
+  {
+    StateIO r(w.bytes());
+    int b = 0;
+    std::vector<float> u(3);
+    r.val("a", b);
+    r.vec("v", u);
+    CHECK(b == 3);
+    CHECK(u == v);
+    CHECK(r.at_end());
+  }
+  {
+    StateIO r(w.bytes());
+    double b = 0;
+    CHECK_THROWS_WITH_AS(r.val("a", b), doctest::Contains("'a' holds 4 bytes where 8 are expected"),
+                         fdpi::sim::StateError);
+  }
+  {
+    StateIO r(w.bytes());
+    int b = 0;
+    CHECK_THROWS_WITH_AS(r.val("b", b), doctest::Contains("'a' found where 'b' is expected"), fdpi::sim::StateError);
+  }
+  {
+    const std::string cut = w.bytes().substr(0, w.bytes().size() - 2);
+    StateIO r(cut);
+    int b = 0;
+    std::vector<float> u(3);
+    r.val("a", b);
+    CHECK_THROWS_WITH_AS(r.vec("v", u), doctest::Contains("truncated"), fdpi::sim::StateError);
+  }
+  {
+    StateIO r(w.bytes());
+    int b = 0;
+    std::vector<float> u(2);  // a network of another size
+    r.val("a", b);
+    CHECK_THROWS_AS(r.vec("v", u), fdpi::sim::StateError);
+  }
+}
+
+namespace {
+// a ring of 4-byte records holding their write index
+struct CountingRing final : RecordRing {
+  size_t cap;
+  uint64_t n = 0;
+  std::vector<uint32_t> slots;
+  explicit CountingRing(size_t c) : cap(c), slots(c, 0) {}
+  void add() {
+    slots[n % cap] = uint32_t(n + 1);
+    ++n;
+  }
+  size_t capacity() const override { return cap; }
+  uint64_t written() const override { return n; }
+  size_t record_bytes() const override { return 4; }
+  void pack(size_t s, char* out) const override { std::memcpy(out, &slots[s], 4); }
+  void unpack(size_t s, const char* in) override { std::memcpy(&slots[s], in, 4); }
+};
+uint64_t restore(const fs::path& dir, CountingRing& ring, std::string* note = nullptr) {
+  TrialStore store(dir);
+  std::string msg;
+  auto p = store.load(msg);
+  if (note) *note = msg;
+  REQUIRE(p);
+  StateIO r(*p);
+  store.read_position(r);
+  r.val("n", ring.n);
+  store.restore_ring(ring);
+  return ring.n;
+}
+}  // namespace
+
+TEST_CASE("TrialStore: rotation, damaged newest checkpoint, torn log tail, compaction") {
+  const fs::path dir = fresh_dir("store");
+  CountingRing ring(10);
+  TrialStore store(dir);
+  auto save = [&] { store.save(&ring, [&](StateIO& w) { w.val("n", ring.n); }); };
+  for (int i = 0; i < 7; ++i) ring.add();
+  save();
+  CHECK(store.stats().appended == 7);
+  for (int i = 0; i < 5; ++i) ring.add();
+  save();
+  CHECK(store.stats().appended == 5);
+  CHECK(fs::exists(dir / "checkpoint.prev.bin"));
+  {
+    CountingRing r(10);
+    CHECK(restore(dir, r) == 12);
+    CHECK(r.slots == ring.slots);  // writes 3..12 in slots (g mod 10)
+  }
+  // a torn tail from an interrupted append is cut away
+  {
+    std::ofstream f(dir / "replay.0.log", std::ios::binary | std::ios::app);
+    f << "RPLC-garbage";
+  }
+  {
+    CountingRing r(10);
+    CHECK(restore(dir, r) == 12);
+    CHECK(r.slots == ring.slots);
+  }
+  // the newest checkpoint damaged (truncated): the previous one is used, with a message
+  fs::resize_file(dir / "checkpoint.bin", fs::file_size(dir / "checkpoint.bin") - 3);
+  {
+    CountingRing r(10);
+    std::string note;
+    CHECK(restore(dir, r, &note) == 7);
+    CHECK(note.find("damaged") != std::string::npos);
+    CHECK(note.find("previous checkpoint") != std::string::npos);
+    for (uint64_t g = 0; g < 7; ++g) CHECK(r.slots[g] == g + 1);
+  }
+  CHECK(fs::exists(dir / "checkpoint.damaged.bin"));
+  // both damaged: refused
+  {
+    std::ofstream(dir / "checkpoint.prev.bin", std::ios::binary) << "FDPICKP1junk";
+    TrialStore s2(dir);
+    std::string note;
+    CHECK_THROWS_WITH_AS(s2.load(note), doctest::Contains("no usable checkpoint"), fdpi::sim::StateError);
+  }
+  fs::remove_all(dir);
+  // compaction: a trial far longer than the ring keeps the log bounded
+  fs::create_directories(dir);
+  {
+    TrialStore s3(dir);
+    CountingRing big(100);
+    for (int k = 0; k < 40; ++k) {
+      for (int i = 0; i < 37; ++i) big.add();
+      s3.save(&big, [&](StateIO& w) { w.val("n", big.n); });
+    }
+    CHECK(s3.stats().log_bytes < 2 * 100 * 5 + 4096 + 37 * 4 + 28);
+    CountingRing r(100);
+    CHECK(restore(dir, r) == 40 * 37);
+    CHECK(r.slots == big.slots);
+    std::set<std::string> logs;
+    for (auto& e : fs::directory_iterator(dir))
+      if (e.path().extension() == ".log") logs.insert(e.path().filename().string());
+    CHECK(logs.size() <= 2);
+    CHECK(!fs::exists(dir / "replay.0.log"));  // compacted away
+  }
+  fs::remove_all(dir);
+}
