@@ -113,6 +113,7 @@ if(FDPI_TESTS)
     add_test(NAME ${name} COMMAND fdpi_tests --source-file=*${rel})
   endforeach()
   add_test(NAME cli COMMAND ${CMAKE_SOURCE_DIR}/tests/cli.sh $<TARGET_FILE:fdpi>)
+  add_test(NAME cli.resume COMMAND ${CMAKE_SOURCE_DIR}/tests/resume.sh $<TARGET_FILE:fdpi>)
   # the counting-allocator test replaces operator new: its own binary
   if(NOT FDPI_SANITIZE)
     add_executable(fdpi_alloc_tests tests_alloc/update_alloc_test.cpp)

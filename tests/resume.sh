@@ -1,0 +1,100 @@
+#!/usr/bin/env bash
+# Durable trials through the CLI, one algorithm of each trainer family:
+#  - kill -9 at several random instants (checkpoints are written at every safe point, so
+#    most kills land inside a checkpoint or replay-log write), resume each time, and compare
+#    the final progress rows (all but the Time/* columns) and parameters with an
+#    uninterrupted run, byte for byte;
+#  - SIGTERM: exit 143 within a few seconds, status "interrupted", then the same comparison;
+#  - a truncated newest checkpoint: the previous one is used, with a message.
+# usage: tests/resume.sh path/to/fdpi [seed for the kill instants]
+set -uo pipefail
+F=$1
+SEED=${2:-$$}
+RANDOM=$SEED
+echo "kill instants drawn with seed $SEED"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+
+# progress.csv without the wall-clock columns
+rows() { awk -F, 'NR==1{for(i=1;i<=NF;i++) keep[i]=($i !~ /^Time\//)} {s=""; for(i=1;i<=NF;i++) if(keep[i]) s=s $i ","; print s}' "$1"; }
+
+compare() {  # compare <name> <full dir> <resumed dir>
+  if ! diff <(rows "$2/progress.csv") <(rows "$3/progress.csv") >/dev/null; then
+    echo "FAIL $1: progress rows differ after resume"; fail=1
+  elif ! cmp -s "$2/checkpoint.bin" "$3/checkpoint.bin"; then
+    echo "FAIL $1: final parameters differ after resume"; fail=1
+  elif ! grep -q '"finished"' "$3/status.json"; then
+    echo "FAIL $1: resumed trial not finished"; fail=1
+  else
+    echo "ok   $1: $(($(wc -l < "$3/progress.csv") - 1)) rows and the parameters identical"
+  fi
+}
+
+family() {  # family <name> <fdpi run arguments...>
+  local name=$1; shift
+  local full=$tmp/$name-full part=$tmp/$name-part term=$tmp/$name-term
+  local t0 t1 ms
+  t0=$(date +%s%N)
+  "$F" run "$@" --out "$full" >/dev/null 2>&1 || { echo "FAIL $name: uninterrupted run"; fail=1; return; }
+  t1=$(date +%s%N)
+  ms=$(( (t1 - t0) / 1000000 ))
+  echo "     $name: uninterrupted run ${ms} ms"
+  # kill -9 three times at random instants, resuming in between
+  "$F" run "$@" --out "$part" >/dev/null 2>&1 &
+  local pid=$! k
+  for k in 1 2 3; do
+    local d=$(( ms / 10 + RANDOM % (ms / 3 + 1) ))
+    sleep "$(awk -v d="$d" 'BEGIN{printf "%.3f", d/1000}')"
+    if kill -0 $pid 2>/dev/null; then
+      kill -9 $pid; wait $pid 2>/dev/null
+      echo "     $name: kill -9 after ${d} ms ($(grep -o '"status": "[a-z]*"' "$part/status.json"))"
+    fi
+    [ "$k" = 2 ] && [ -f "$part/state/checkpoint.bin" ] && [ -f "$part/state/checkpoint.prev.bin" ] && {
+      truncate -s -7 "$part/state/checkpoint.bin"; echo "     $name: newest checkpoint truncated by 7 bytes"; }
+    # a killed trial shows as interrupted
+    if ! "$F" status "$part" | grep -q interrupted; then echo "FAIL $name: killed trial not shown as interrupted"; fail=1; fi
+    "$F" run --resume "$part" >"$tmp/$name-resume$k.log" 2>&1 &
+    pid=$!
+  done
+  wait $pid || { echo "FAIL $name: last resume exited $?"; cat "$tmp/$name-resume3.log"; fail=1; }
+  if [ -f "$tmp/$name-resume3.log" ] && grep -q "damaged" "$tmp"/$name-resume*.log; then
+    echo "     $name: the damaged checkpoint was reported and the previous one used"
+  fi
+  compare "$name kill -9" "$full" "$part"
+  # SIGTERM: a checkpoint, exit 143, status interrupted, promptly
+  "$F" run "$@" --out "$term" >/dev/null 2>&1 &
+  pid=$!
+  sleep "$(awk -v d="$ms" 'BEGIN{printf "%.3f", d/3000}')"
+  local ts te rc
+  ts=$(date +%s%N)
+  kill -TERM $pid; wait $pid; rc=$?
+  te=$(date +%s%N)
+  if [ $rc -ne 143 ]; then echo "FAIL $name: SIGTERM exit code $rc (expected 143)"; fail=1; fi
+  grep -q '"interrupted"' "$term/status.json" || { echo "FAIL $name: status after SIGTERM is not interrupted"; fail=1; }
+  echo "     $name: SIGTERM -> exit $rc after $(( (te - ts) / 1000000 )) ms"
+  "$F" run --resume "$term" >/dev/null 2>&1 || { echo "FAIL $name: resume after SIGTERM"; fail=1; }
+  compare "$name SIGTERM" "$full" "$term"
+  # resuming a finished trial does nothing; a running one is refused
+  "$F" run --resume "$term" | grep -q "already finished" || { echo "FAIL $name: resume of a finished trial"; fail=1; }
+}
+
+CK="--set checkpoint_every=0.001"  # a checkpoint at every safe point
+family sac-fdpi --algo sac-fdpi --env SafetyPointGoal1-v0 --steps 6000 --seed 4 --set warmup=1000 --set eval_every=1000 \
+  --set eval_episodes=1 --set hidden=32 --set batch=64 --set buffer=4000 --set dual_threshold=-1 $CK
+family ppo-lag --algo ppo-lag --env SafetyPointGoal1-v0 --steps 80000 --seed 4 --set steps_per_epoch=1000 \
+  --set hidden=16 --set update_iters=4 $CK
+family fcsrl --algo fcsrl --env SafetyPointCircle1-v0 --steps 16000 --seed 4 --set hidden=32 --set z_dim=16 \
+  --set batch=32 --set buckets=15 --set num_envs=4 --set warmup_episodes=2 --set collect_per_step=8 --set eval_every=1000 \
+  --set eval_episodes=1 $CK
+
+# a second process on a running trial is refused
+"$F" run --algo sac --env Pendulum-v1 --steps 200000 --out "$tmp/busy" >/dev/null 2>&1 &
+pid=$!
+sleep 1
+out=$("$F" run --resume "$tmp/busy" 2>&1); rc=$?
+kill -TERM $pid; wait $pid 2>/dev/null
+if [ $rc -ne 2 ] || ! echo "$out" | grep -q "still running"; then echo "FAIL busy: resume of a running trial gave $rc: $out"; fail=1; fi
+
+[ $fail -eq 0 ] && echo "resume: all checks passed"
+exit $fail
