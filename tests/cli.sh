@@ -16,6 +16,9 @@ check() {  # check NAME EXPECTED_EXIT CMD... ; output in $tmp/out
 expect() {  # expect NAME PATTERN : the last output contains PATTERN
   if ! grep -q -- "$2" "$tmp/out"; then echo "FAIL $1: output lacks '$2'"; cat "$tmp/out"; fail=1; fi
 }
+expect_text() {  # expect_text NAME TEXT : the last output contains TEXT literally
+  if ! grep -qF -- "$2" "$tmp/out"; then echo "FAIL $1: output lacks '$2'"; cat "$tmp/out"; fail=1; fi
+}
 
 check help 0 "$FDPI" --help; expect help "usage: fdpi"
 check no-args 2 "$FDPI"
@@ -71,7 +74,7 @@ check run2 0 "$FDPI" run --algo sac-fdpi --env SafetyPointGoal1-v0 --steps 800 -
 cut -d, -f1-6,9- "$tmp/r1/progress.csv" > "$tmp/p1"; cut -d, -f1-6,9- "$tmp/r2/progress.csv" > "$tmp/p2"
 cmp -s "$tmp/p1" "$tmp/p2" || { echo "FAIL run: progress.csv differs between 1 and 2 threads"; diff "$tmp/p1" "$tmp/p2" | head; fail=1; }
 # a parameter blow-up stops the trial, keeps the folder, marks it failed, exits non-zero
-check run-nan 3 "$FDPI" run --algo sac --env Pendulum-v1 --steps 2000 --out "$tmp/r3" $small --set lr=1e30
+check run-nan 3 "$FDPI" run --algo sac --env Pendulum-v1 --steps 2000 --out "$tmp/r3" $small --set reward_scale=1e38
 expect run-nan "is not finite at update"
 grep -q '"status": "failed"' "$tmp/r3/status.json" || { echo "FAIL run-nan: not marked failed"; fail=1; }
 [ -s "$tmp/r3/config.json" ] || { echo "FAIL run-nan: config lost"; fail=1; }
@@ -106,12 +109,37 @@ check run-fcsrl2 0 "$FDPI" run --algo fcsrl --env SafetyPointGoal1-v0 --steps 20
 cut -d, -f1-6,9- "$tmp/f1/progress.csv" > "$tmp/q1"; cut -d, -f1-6,9- "$tmp/f2/progress.csv" > "$tmp/q2"
 cmp -s "$tmp/q1" "$tmp/q2" || { echo "FAIL run-fcsrl: not deterministic"; diff "$tmp/q1" "$tmp/q2" | head; fail=1; }
 check run-fcsrl-bad 2 "$FDPI" run --algo fcsrl --env SafetyPointGoal1-v0 --set unroll=0 --out "$tmp/f3"
-expect run-fcsrl-bad "unroll >= 1"
+expect run-fcsrl-bad "unroll' = 0 is out of range"
 check run-fcsrl-repeat 2 "$FDPI" run --algo fcsrl --env SafetyPointGoal1-v0 --set action_repeat=0 --out "$tmp/f4"
 expect run-fcsrl-repeat "action_repeat"
 check run-fcsrl-nan 3 "$FDPI" run --algo fcsrl --env SafetyPointGoal1-v0 --steps 20000 --out "$tmp/f5" $fsmall \
-  --set lr_critic=1e30
-expect run-fcsrl-nan "is not finite at update"
+  --set feas_coef=1e30
+expect run-fcsrl-nan "is not finite"
 grep -q '"status": "failed"' "$tmp/f5/status.json" || { echo "FAIL run-fcsrl-nan: not marked failed"; fail=1; }
+# settings out of range, requests that cannot fit in memory, folders that cannot be written
+check run-range 2 "$FDPI" run --algo sac --env Pendulum-v1 --set gamma=1.5 --out "$tmp/g1"
+expect_text run-range "'gamma' = 1.5 is out of range for sac: it must be a real in [0, 1]"
+[ -e "$tmp/g1" ] && { echo "FAIL run-range: a folder was created for a refused trial"; fail=1; }
+check run-memory 2 "$FDPI" run --algo sac-fdpi --env SafetyPointGoal1-v0 --set hidden=16384 --set layers=16 --out "$tmp/g2"
+expect run-memory "needs about"
+expect run-memory "GiB available"
+check run-memory-replay 2 "$FDPI" run --algo sac --env SafetyHumanoidVelocity-v1 --set buffer=1e9 --out "$tmp/g3"
+expect run-memory-replay "replay 28"
+check run-unwritable 2 "$FDPI" run --algo sac --env Pendulum-v1 --out /proc/fdpi-cannot-be-here
+expect run-unwritable "cannot create the run folder"
+check algos-ranges 0 "$FDPI" algos
+expect_text algos-ranges "an integer in [1, 16384]"
+# a full disk (a 200 KiB tmpfs, where this machine lets us mount one): a clear error, exit 1,
+# and the trial does not claim to be finished
+if mkdir -p "$tmp/full" && mount -t tmpfs -o size=200k tmpfs "$tmp/full" 2>/dev/null; then
+  check run-full-disk 1 "$FDPI" run --algo sac --env SafetyPointGoal1-v0 --steps 6000 --set warmup=1000 \
+    --set eval_every=1000 --set eval_episodes=1 --set hidden=16 --out "$tmp/full/r"
+  expect run-full-disk "No space left on device"
+  grep -q '"finished"' "$tmp/full/r/status.json" 2>/dev/null && { echo "FAIL run-full-disk: claims to be finished"; fail=1; }
+  "$FDPI" status "$tmp/full/r" | grep -q "interrupted\|failed" || { echo "FAIL run-full-disk: status"; fail=1; }
+  umount "$tmp/full"
+else
+  echo "note: cannot mount a tmpfs here; the full-disk check is skipped"
+fi
 if [ $fail -eq 0 ]; then echo "cli: all checks passed"; fi
 exit $fail

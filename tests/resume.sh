@@ -46,14 +46,21 @@ family() {  # family <name> <fdpi run arguments...>
   for k in 1 2 3; do
     local d=$(( ms / 10 + RANDOM % (ms / 3 + 1) ))
     sleep "$(awk -v d="$d" 'BEGIN{printf "%.3f", d/1000}')"
+    local killed=0
     if kill -0 $pid 2>/dev/null; then
       kill -9 $pid; wait $pid 2>/dev/null
+      killed=1
       echo "     $name: kill -9 after ${d} ms ($(grep -o '"status": "[a-z]*"' "$part/status.json"))"
+    else
+      wait $pid 2>/dev/null
+      echo "     $name: finished before the kill at ${d} ms"
     fi
     [ "$k" = 2 ] && [ -f "$part/state/checkpoint.bin" ] && [ -f "$part/state/checkpoint.prev.bin" ] && {
       truncate -s -7 "$part/state/checkpoint.bin"; echo "     $name: newest checkpoint truncated by 7 bytes"; }
     # a killed trial shows as interrupted
-    if ! "$F" status "$part" | grep -q interrupted; then echo "FAIL $name: killed trial not shown as interrupted"; fail=1; fi
+    if [ $killed = 1 ] && ! "$F" status "$part" | grep -q interrupted; then
+      echo "FAIL $name: killed trial not shown as interrupted"; "$F" status "$part"; fail=1
+    fi
     "$F" run --resume "$part" >"$tmp/$name-resume$k.log" 2>&1 &
     pid=$!
   done

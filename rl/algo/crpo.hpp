@@ -10,7 +10,7 @@ namespace fdpi::rl {
 
 inline Settings crpo_settings() {
   Settings s = natural_pg_settings();
-  s.def("distance", 2.0, "tolerance η: reward steps while Ĵ_C ≤ d + η");
+  s.def("distance", 2.0, "tolerance η: reward steps while Ĵ_C ≤ d + η", real(0, 1e9));
   return s;
 }
 

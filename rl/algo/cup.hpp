@@ -16,9 +16,9 @@ namespace fdpi::rl {
 inline Settings cup_settings() {
   Settings s = on_policy_settings();
   s.set("target_kl=0.01", "cup");
-  s.def("lambda_init", 0.001, "initial multiplier ν")
-      .def("lambda_lr", 0.035, "Adam lr of ν")
-      .def("lambda_ub", 2.0, "upper bound of ν");
+  s.def("lambda_init", 0.001, "initial multiplier ν", real(0, 1e9))
+      .def("lambda_lr", 0.035, "Adam lr of ν", positive(1))
+      .def("lambda_ub", 2.0, "upper bound of ν", real(0, 1e9));
   return s;
 }
 

@@ -17,10 +17,10 @@ namespace fdpi::rl {
 inline Settings dsac_t_pen_settings() {
   Settings s;
   declare_sac_settings(s);
-  s.def("penalty", 1.0, "cost penalty: r <- r - penalty * c")
-      .def("sample_clip", 3.0, "clip of the target noise and of the boundary (in sigma-bar units)")
-      .def("loss_b", 0.1, "softening b of the variance-based gradient adjustment")
-      .def("tau_b", 0.005, "EMA rate of the running sigma-bar");
+  s.def("penalty", 1.0, "cost penalty: r <- r - penalty * c", real(0, 1e9))
+      .def("sample_clip", 3.0, "clip of the target noise and of the boundary (in sigma-bar units)", positive(1e3))
+      .def("loss_b", 0.1, "softening b of the variance-based gradient adjustment", real(0, 1e6))
+      .def("tau_b", 0.005, "EMA rate of the running sigma-bar", positive(1));
   return s;
 }
 

@@ -13,11 +13,11 @@ namespace fdpi::rl {
 
 inline Settings focops_settings() {
   Settings s = on_policy_settings();
-  s.def("focops_lam", 1.5, "temperature λ of the FOCOPS target policy")
-      .def("focops_eta", 0.02, "per-state KL cut-off η of the indicator")
-      .def("lambda_init", 0.001, "initial multiplier ν")
-      .def("lambda_lr", 0.035, "Adam lr of ν")
-      .def("lambda_ub", 2.0, "upper bound of ν");
+  s.def("focops_lam", 1.5, "temperature λ of the FOCOPS target policy", positive(1e6))
+      .def("focops_eta", 0.02, "per-state KL cut-off η of the indicator", positive(1e6))
+      .def("lambda_init", 0.001, "initial multiplier ν", real(0, 1e9))
+      .def("lambda_lr", 0.035, "Adam lr of ν", positive(1))
+      .def("lambda_ub", 2.0, "upper bound of ν", real(0, 1e9));
   return s;
 }
 

@@ -13,10 +13,10 @@ namespace fdpi::rl {
 inline Settings ipo_settings() {
   Settings s = on_policy_settings();
   s.set("update_iters=10", "ipo");
-  s.def("kappa", 0.01, "barrier weight κ (the 1/t of the log barrier)")
-      .def("penalty_max", 1.0, "upper bound (and violation value) of the penalty κ_e")
-      .def("reward_normalize", 1, "standardise per-step rewards by running statistics (1 on)")
-      .def("cost_normalize", 1, "standardise per-step costs by running statistics (1 on)");
+  s.def("kappa", 0.01, "barrier weight κ (the 1/t of the log barrier)", positive(1e6))
+      .def("penalty_max", 1.0, "upper bound (and violation value) of the penalty κ_e", real(0, 1e6))
+      .def("reward_normalize", 1, "standardise per-step rewards by running statistics (1 on)", flag())
+      .def("cost_normalize", 1, "standardise per-step costs by running statistics (1 on)", flag());
   return s;
 }
 

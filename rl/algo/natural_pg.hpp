@@ -24,9 +24,9 @@ inline Settings natural_pg_settings() {
   s.set("batch=128", "second-order defaults");
   s.set("target_kl=0.01", "second-order defaults");
   s.set("critic_lr=0.001", "second-order defaults");
-  s.def("cg_iters", 15, "conjugate-gradient iterations")
-      .def("cg_damping", 0.1, "damping added to the Fisher-vector product")
-      .def("line_search_steps", 15, "backtracking steps (fractions 0.8^k)");
+  s.def("cg_iters", 15, "conjugate-gradient iterations", integer(1, 10000))
+      .def("cg_damping", 0.1, "damping added to the Fisher-vector product", real(0, 1e6))
+      .def("line_search_steps", 15, "backtracking steps (fractions 0.8^k)", integer(1, 1000));
   return s;
 }
 

@@ -23,24 +23,24 @@ namespace fdpi::rl {
 // settings shared by the first-order family (OmniSafe defaults, §2.7; the paper's epoch)
 inline Settings on_policy_settings() {
   Settings s;
-  s.def("steps", 1e6, "total env steps")
-      .def("steps_per_epoch", 4000, "env steps per epoch (paper runs 4000; OmniSafe default 20000)")
-      .def("gamma", 0.99, "discount (reward and cost, as OmniSafe)")
-      .def("lam", 0.95, "GAE λ for the reward")
-      .def("lam_c", 0.95, "GAE λ for the cost")
-      .def("update_iters", 40, "passes over the epoch batch")
-      .def("batch", 64, "minibatch size")
-      .def("target_kl", 0.02, "KL early-stop threshold")
-      .def("kl_early_stop", 1, "stop the passes once KL > target_kl (1 on, 0 off)")
-      .def("clip", 0.2, "PPO ratio clip ε")
-      .def("actor_lr", 3e-4, "actor Adam lr (decays linearly to 0)")
-      .def("critic_lr", 3e-4, "critic Adam lr")
-      .def("critic_norm_coef", 0.001, "weight-decay term on critic parameters")
-      .def("max_grad_norm", 40, "global grad-norm clip per network")
-      .def("hidden", 64, "hidden width (two tanh layers)")
-      .def("obs_normalize", 1, "running observation normaliser (1 on, 0 off)")
-      .def("cost_limit", 0, "cost limit d (paper: 0)")
-      .def("eval_every", 1, "epochs between progress rows");
+  s.def("steps", 1e6, "total env steps", integer(1, 1e10))
+      .def("steps_per_epoch", 4000, "env steps per epoch (paper runs 4000; OmniSafe default 20000)", integer(1, 1e8))
+      .def("gamma", 0.99, "discount (reward and cost, as OmniSafe)", real(0, 1))
+      .def("lam", 0.95, "GAE λ for the reward", real(0, 1))
+      .def("lam_c", 0.95, "GAE λ for the cost", real(0, 1))
+      .def("update_iters", 40, "passes over the epoch batch", integer(1, 1e5))
+      .def("batch", 64, "minibatch size", integer(1, 1e6))
+      .def("target_kl", 0.02, "KL early-stop threshold", positive(1e6))
+      .def("kl_early_stop", 1, "stop the passes once KL > target_kl (1 on, 0 off)", flag())
+      .def("clip", 0.2, "PPO ratio clip ε", positive(10))
+      .def("actor_lr", 3e-4, "actor Adam lr (decays linearly to 0)", positive(1))
+      .def("critic_lr", 3e-4, "critic Adam lr", positive(1))
+      .def("critic_norm_coef", 0.001, "weight-decay term on critic parameters", real(0, 1e6))
+      .def("max_grad_norm", 40, "global grad-norm clip per network", real(0, 1e12))
+      .def("hidden", 64, "hidden width (two tanh layers)", integer(1, 16384))
+      .def("obs_normalize", 1, "running observation normaliser (1 on, 0 off)", flag())
+      .def("cost_limit", 0, "cost limit d (paper: 0)", real(0, 1e9))
+      .def("eval_every", 1, "epochs between progress rows", integer(1, 1e10));
   return s;
 }
 

@@ -13,8 +13,8 @@ namespace fdpi::rl {
 
 inline Settings ppo_lag_settings() {
   Settings s = on_policy_settings();
-  s.def("lambda_init", 0.001, "initial Lagrange multiplier")
-      .def("lambda_lr", 0.035, "Adam lr of the multiplier");
+  s.def("lambda_init", 0.001, "initial Lagrange multiplier", real(0, 1e9))
+      .def("lambda_lr", 0.035, "Adam lr of the multiplier", positive(1));
   return s;
 }
 

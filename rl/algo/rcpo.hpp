@@ -11,7 +11,7 @@ namespace fdpi::rl {
 
 inline Settings rcpo_settings() {
   Settings s = natural_pg_settings();
-  s.def("lambda_init", 0.001, "initial Lagrange multiplier").def("lambda_lr", 0.035, "Adam lr of the multiplier");
+  s.def("lambda_init", 0.001, "initial Lagrange multiplier", real(0, 1e9)).def("lambda_lr", 0.035, "Adam lr of the multiplier", positive(1));
   return s;
 }
 

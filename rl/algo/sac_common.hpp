@@ -22,16 +22,16 @@ using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
 
 // the settings every member of the family shares (spec §11, PAPER Table 1)
 inline void declare_sac_settings(Settings& s) {
-  s.def("hidden", 256, "hidden units per layer (2 layers, ReLU)")
-      .def("layers", 2, "hidden layers")
-      .def("lr", 1e-4, "learning rate of every network and scalar (Adam)")
-      .def("gamma", 0.99, "reward discount")
-      .def("tau", 0.005, "Polyak rate of every target network")
-      .def("alpha0", 1.0, "initial entropy temperature")
-      .def("grad_clip", 40.0, "global gradient-norm clip per parameter group")
-      .def("batch", 256, "batch size")
-      .def("target_entropy", 0, "target entropy; 0 means -dim(U)")
-      .def("threads", 1, "threads for the env steps and for the independent networks of an update");
+  s.def("hidden", 256, "hidden units per layer (2 layers, ReLU)", integer(1, 16384))
+      .def("layers", 2, "hidden layers", integer(1, 16))
+      .def("lr", 1e-4, "learning rate of every network and scalar (Adam)", positive(1))
+      .def("gamma", 0.99, "reward discount", real(0, 1))
+      .def("tau", 0.005, "Polyak rate of every target network", positive(1))
+      .def("alpha0", 1.0, "initial entropy temperature", positive(1e6))
+      .def("grad_clip", 40.0, "global gradient-norm clip per parameter group", real(0, 1e12))
+      .def("batch", 256, "batch size", integer(1, 1e6))
+      .def("target_entropy", 0, "target entropy; 0 means -dim(U)", real(-1e6, 1e6))
+      .def("threads", 1, "threads for the env steps and for the independent networks of an update", integer(1, 256));
 }
 
 template <typename S>

@@ -23,7 +23,7 @@ namespace fdpi::rl {
 inline Settings sac_fdpi_settings() {
   Settings s;
   declare_fpi_settings(s);
-  s.def("target_kl", 5.0, "KL bound δ of the dual policy");
+  s.def("target_kl", 5.0, "KL bound δ of the dual policy", positive(1e6));
   return s;
 }
 

@@ -17,9 +17,9 @@ namespace fdpi::rl {
 
 inline void declare_fpi_settings(Settings& s) {
   declare_sac_settings(s);
-  s.def("epsilon", 0.1, "feasibility threshold ε on G")
-      .def("gamma_c", 0.97, "CDF discount γ_c")
-      .def("cg0", 0.01, "initial critical-band width c_g");
+  s.def("epsilon", 0.1, "feasibility threshold ε on G", below(0, 1))
+      .def("gamma_c", 0.97, "CDF discount γ_c", real(0, 1))
+      .def("cg0", 0.01, "initial critical-band width c_g", positive(1e6));
 }
 inline Settings sac_fpi_settings() {
   Settings s;

@@ -17,11 +17,11 @@ namespace fdpi::rl {
 inline Settings sac_lag_settings() {
   Settings s;
   declare_sac_settings(s);
-  s.def("cost_lim", 0.1, "cost-Q limit of the multiplier update")
-      .def("lambda0", 0.0, "initial multiplier")
-      .def("lambda_lr", 1e-4, "multiplier learning rate (Adam)")
-      .def("lambda_delay", 10, "updates between multiplier steps")
-      .def("lambda_clamp", 1, "project the multiplier to >= 0 (1) or not (0, as the reference code)");
+  s.def("cost_lim", 0.1, "cost-Q limit of the multiplier update", real(0, 1e9))
+      .def("lambda0", 0.0, "initial multiplier", real(0, 1e9))
+      .def("lambda_lr", 1e-4, "multiplier learning rate (Adam)", positive(1))
+      .def("lambda_delay", 10, "updates between multiplier steps", integer(1, 1e9))
+      .def("lambda_clamp", 1, "project the multiplier to >= 0 (1) or not (0, as the reference code)", flag());
   return s;
 }
 

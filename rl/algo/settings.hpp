@@ -2,6 +2,7 @@
 // against the algorithm's own keys.
 #pragma once
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <stdexcept>
@@ -14,13 +15,45 @@ struct UnknownSetting : std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+// a setting's type and valid values; every declared setting has one, shown by `fdpi algos`
+// and checked by every --set before anything is built
+struct Range {
+  enum class Kind { Int, Real, Flag } kind = Kind::Real;
+  double lo = 0, hi = 0;
+  bool lo_open = false, hi_open = false;
+  bool contains(double v) const {
+    if (!std::isfinite(v)) return false;
+    if (kind == Kind::Flag) return v == 0 || v == 1;
+    if (kind == Kind::Int && v != std::floor(v)) return false;
+    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  }
+  std::string text() const {
+    if (kind == Kind::Flag) return "0 or 1";
+    auto num = [](double x) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%g", x);
+      return std::string(b);
+    };
+    return std::string(kind == Kind::Int ? "an integer in " : "a real in ") + (lo_open ? "(" : "[") + num(lo) + ", " +
+           num(hi) + (hi_open ? ")" : "]");
+  }
+};
+inline Range integer(double lo, double hi) { return {Range::Kind::Int, lo, hi}; }
+inline Range real(double lo, double hi) { return {Range::Kind::Real, lo, hi}; }       // [lo, hi]
+inline Range positive(double hi) { return {Range::Kind::Real, 0, hi, true}; }         // (0, hi]
+inline Range below(double lo, double hi) { return {Range::Kind::Real, lo, hi, false, true}; }  // [lo, hi)
+inline Range flag() { return {Range::Kind::Flag, 0, 1}; }
+
 class Settings {
  public:
   Settings() = default;
-  // declare a key with its default and meaning
-  Settings& def(const std::string& key, double value, const std::string& doc) {
+  // declare a key with its default, meaning and valid values
+  Settings& def(const std::string& key, double value, const std::string& doc, Range range) {
+    if (!range.contains(value))
+      throw std::logic_error("internal: default " + std::to_string(value) + " of '" + key + "' outside " + range.text());
     values_[key] = value;
     docs_[key] = doc;
+    ranges_[key] = range;
     return *this;
   }
   // (string_view lookups: reading a setting never allocates, whatever the key's length)
@@ -47,19 +80,32 @@ class Settings {
     const double v = std::strtod(val.c_str(), &end);
     if (val.empty() || *end != '\0' || !std::isfinite(v))
       throw UnknownSetting("setting '" + key + "' needs a finite number, got '" + val + "'");
+    check(key, v, owner);
     values_[key] = v;
   }
   // a value read back from a run folder's config.json (a declared key)
   void set_value(const std::string& key, double v, const std::string& owner) {
     if (!values_.count(key)) throw UnknownSetting("unknown setting '" + key + "' for " + owner);
+    check(key, v, owner);
     values_[key] = v;
   }
   const std::map<std::string, double, std::less<>>& values() const { return values_; }
   const std::map<std::string, std::string, std::less<>>& docs() const { return docs_; }
+  const Range& range(const std::string& key) const { return ranges_.at(key); }
 
  private:
+  void check(const std::string& key, double v, const std::string& owner) const {
+    const auto it = ranges_.find(key);
+    if (it != ranges_.end() && !it->second.contains(v)) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%g", v);
+      throw UnknownSetting("setting '" + key + "' = " + b + " is out of range for " + owner + ": it must be " +
+                           it->second.text());
+    }
+  }
   std::map<std::string, double, std::less<>> values_;
   std::map<std::string, std::string, std::less<>> docs_;
+  std::map<std::string, Range, std::less<>> ranges_;
 };
 
 }  // namespace fdpi::rl

@@ -12,15 +12,15 @@
 namespace fdpi::rl {
 
 void declare_fcsrl_trainer_settings(Settings& s) {
-  s.def("steps", 2e6, "env steps to train for (warm-up included; a repeated action counts each env step)")
-      .def("eval_every", 20000, "env steps between evaluations")
-      .def("eval_episodes", 10, "deterministic evaluation episodes")
-      .def("num_envs", 8, "training envs")
-      .def("action_repeat", 4, "env steps per action (rewards and costs summed)")
-      .def("warmup_episodes", 16, "uniform-random episodes before learning")
-      .def("collect_per_step", 32, "transitions collected per gradient step")
-      .def("buffer", 2e5, "replay capacity (transitions)")
-      .def("goal_terminal", 1, "1: reaching a goal is stored as terminal (the goal wrapper)");
+  s.def("steps", 2e6, "env steps to train for (warm-up included; a repeated action counts each env step)", integer(1, 1e10))
+      .def("eval_every", 20000, "env steps between evaluations", integer(1, 1e10))
+      .def("eval_episodes", 10, "deterministic evaluation episodes", integer(1, 1e5))
+      .def("num_envs", 8, "training envs", integer(1, 1024))
+      .def("action_repeat", 4, "env steps per action (rewards and costs summed)", integer(1, 1000))
+      .def("warmup_episodes", 16, "uniform-random episodes before learning", integer(0, 1e6))
+      .def("collect_per_step", 32, "transitions collected per gradient step", integer(1, 1e6))
+      .def("buffer", 2e5, "replay capacity (transitions)", integer(1, 1e9))
+      .def("goal_terminal", 1, "1: reaching a goal is stored as terminal (the goal wrapper)", flag());
 }
 
 FcsrlTrainer::FcsrlTrainer(std::string env_id, Fcsrl<float>& algo, const Settings& settings, uint64_t seed)

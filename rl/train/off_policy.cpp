@@ -12,17 +12,17 @@
 namespace fdpi::rl {
 
 void declare_trainer_settings(Settings& s) {
-  s.def("steps", 2e6, "env samples to train for")
-      .def("warmup", 10000, "uniform-random samples before the first update")
-      .def("eval_every", 20000, "samples between evaluations")
-      .def("eval_episodes", 10, "deterministic episodes per evaluation")
-      .def("num_envs", 2, "training envs (one vector step per iteration)")
-      .def("buffer", 2e6, "replay capacity")
-      .def("reward_scale", 1.0, "training reward scale (0.01 on velocity tasks except Swimmer)")
-      .def("fea_window", 1000, "FDPI: updates in the feasible-ratio window")
-      .def("dual_threshold", 0.95, "FDPI: dual activation threshold d")
-      .def("is_beta", 0.5, "FDPI: decay β of the cumulative log importance weights")
-      .def("is_clip", 10.0, "FDPI: per-step ratio clip [1/c, c]");
+  s.def("steps", 2e6, "env samples to train for", integer(1, 1e10))
+      .def("warmup", 10000, "uniform-random samples before the first update", integer(0, 1e10))
+      .def("eval_every", 20000, "samples between evaluations", integer(1, 1e10))
+      .def("eval_episodes", 10, "deterministic episodes per evaluation", integer(1, 1e5))
+      .def("num_envs", 2, "training envs (one vector step per iteration)", integer(1, 1024))
+      .def("buffer", 2e6, "replay capacity", integer(1, 1e9))
+      .def("reward_scale", 1.0, "training reward scale (0.01 on velocity tasks except Swimmer)", positive(1e38))
+      .def("fea_window", 1000, "FDPI: updates in the feasible-ratio window", integer(1, 1e8))
+      .def("dual_threshold", 0.95, "FDPI: dual activation threshold d", real(-1, 1))
+      .def("is_beta", 0.5, "FDPI: decay β of the cumulative log importance weights", real(0, 1))
+      .def("is_clip", 10.0, "FDPI: per-step ratio clip [1/c, c]", real(1, 1e6));
 }
 
 void to_env_action(const sim::EnvSpec& spec, const float* u, float* a) {

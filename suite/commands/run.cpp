@@ -337,6 +337,9 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
     return finish(d, done, w.steps, learner->parameters());
   } catch (const rl::NonFinite& e) {
     return trial_failed(st, out, e);
+  } catch (const sim::BadAction& e) {
+    // the learner's own action broke (a diverged policy): a failed trial, not bad input
+    return trial_failed(st, out, rl::NonFinite(std::string("the policy's action is not finite: ") + e.what()));
   } catch (const std::exception& e) {
     // an unwritable or full folder, a damaged checkpoint: the trial does not claim to be finished
     st.write("failed", e.what());
@@ -357,7 +360,21 @@ void write_config(const fs::path& dir, const std::string& algo, const std::strin
   rl::write_file_atomic(dir / "config.json", j.dump(2) + "\n");
 }
 
-void validate(const std::string& algo, const Settings& s) {
+void validate(const std::string& algo, const std::string& env_id, const Settings& s) {
+  // a request that cannot fit in memory is refused before anything is built
+  {
+    const sim::EnvSpec& spec = sim::find_env(env_id)->spec;
+    std::string detail;
+    const double need = rl::trial_memory_bytes(algo, spec.obs_dim, spec.act_dim, s, detail);
+    const double have = rl::available_memory_bytes();
+    if (have > 0 && need > have) {
+      char b[160];
+      std::snprintf(b, sizeof b, "about %.2f GiB, and the machine has %.2f GiB available", need / 1073741824.0,
+                    have / 1073741824.0);
+      throw UsageError("fdpi run: this trial needs " + std::string(b) + " (" + detail +
+                       "); lower buffer, hidden, layers, batch or num_envs");
+    }
+  }
   if (rl::is_on_policy(algo)) {
     if (s["steps"] < 1 || s["steps_per_epoch"] < 1 || s["batch"] < 1 || s["update_iters"] < 1 || s["eval_every"] < 1 ||
         s["steps_per_epoch"] > s["steps"])
@@ -427,7 +444,8 @@ int cmd_algos(const std::vector<std::string>& argv) {
   for (const auto& a : rl::algorithms()) {
     std::printf("%s: %s\n", a.id.c_str(), a.summary.c_str());
     const Settings s = merged_settings(a.id);
-    for (const auto& [k, v] : s.values()) std::printf("    %-16s %-10g %s\n", k.c_str(), v, s.docs().at(k).c_str());
+    for (const auto& [k, v] : s.values())
+      std::printf("    %-18s %-10g %-26s %s\n", k.c_str(), v, s.range(k).text().c_str(), s.docs().at(k).c_str());
   }
   return 0;
 }
@@ -506,7 +524,7 @@ int cmd_run(const std::vector<std::string>& argv) {
   }
   if (args.has("steps")) s.set("steps=" + std::to_string(args.integer("steps", 0, 1, 1000000000)), algo);
   const uint64_t seed = args.seed("seed", 0);
-  validate(algo, s);
+  validate(algo, env_id, s);
   // the default folder never overwrites an earlier run: runs/<algo>-<env>-s<seed>[-N]
   std::string out = args.str("out", "");
   if (out.empty()) {

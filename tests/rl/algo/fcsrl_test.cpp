@@ -310,10 +310,16 @@ TEST_CASE("FCSRL update: same seed and batch give bit-identical parameters") {
 }
 
 TEST_CASE("FCSRL refuses settings it cannot run with, before building anything") {
-  for (const char* bad : {"z_dim=0", "unroll=0", "nstep=0", "buckets=1", "bucket_high=-3", "actor_delay=0"}) {
+  // out of a single setting's range: refused by --set itself
+  for (const char* bad : {"z_dim=1", "unroll=0", "nstep=0", "buckets=1", "actor_delay=0"}) {
     CAPTURE(bad);
     Settings s = small();
-    s.set(bad, "test");
+    CHECK_THROWS_WITH_AS(s.set(bad, "test"), doctest::Contains("is out of range"), UnknownSetting);
+  }
+  // combinations: refused by the algorithm before it builds anything
+  {
+    Settings s = small();
+    s.set("bucket_high=-3", "test");
     CHECK_THROWS_WITH_AS(Fcsrl<double>(kObs, kAct, s, 1), doctest::Contains("fcsrl: needs"), UnknownSetting);
   }
   Settings s = small(1, 1);  // a window of one entry has no feasibility chain

@@ -151,7 +151,8 @@ TEST_CASE("FPI four-region policy loss: every region present, gradient by finite
   std::sort(sorted.begin(), sorted.end());
   // ε between the 4th and 5th smallest; c_g reaching below the 2nd smallest
   const double e = 0.5 * (sorted[3] + sorted[4]);
-  s.set("epsilon=" + std::to_string(e), "test");
+  // (the untrained G of this seed is negative: the test widens ε's user-facing range (0, 1))
+  s.def("epsilon", e, "test threshold", real(-10, 10));
   s.set("cg0=" + std::to_string(e - 0.5 * (sorted[1] + sorted[2])), "test");
   SacFpi<double> a(kObs, kAct, s, 16);
   a.lambda1().value = 0.4;

@@ -92,7 +92,7 @@ TEST_CASE("FDPI sampler: weights ≠ 1 only while the dual policy acts") {
   CHECK(on.back().dual_active == 1.0);
   CHECK(metric(on.back(), "Weight/dual_mean") != 1.0);     // primal-env samples carry L_p
   CHECK(metric(on.back(), "Weight/primal_mean") != 1.0);   // dual-env samples carry L_d
-  const auto off = train("sac-fdpi", "SafetyPointGoal1-v0", 1, 1200, 2.0);  // never active
+  const auto off = train("sac-fdpi", "SafetyPointGoal1-v0", 1, 1200, 1.0);  // never active (a mean ratio is never > 1)
   CHECK(off.back().dual_active == 0.0);
   CHECK(metric(off.back(), "Weight/dual_mean") == 1.0);
   CHECK(metric(off.back(), "Weight/primal_mean") == 1.0);
