@@ -130,6 +130,8 @@ if(FDPI_BENCH)
   target_link_libraries(bench_env PRIVATE fdpi_sim benchmark::benchmark)
   add_executable(bench_update bench/bench_update.cpp)
   target_link_libraries(bench_update PRIVATE fdpi_rl fdpi_sim benchmark::benchmark)
+  add_executable(bench_checkpoint bench/bench_checkpoint.cpp)
+  target_link_libraries(bench_checkpoint PRIVATE fdpi_rl fdpi_sim benchmark::benchmark)
 endif()
 
 # ---- calibration tool against the original MuJoCo models (optional) ---------

@@ -34,6 +34,7 @@ test-asan: deps
 bench: build
 	@$(BUILD)/bench_env --benchmark_counters_tabular=true
 	@$(BUILD)/bench_update --benchmark_counters_tabular=true
+	@$(BUILD)/bench_checkpoint --benchmark_counters_tabular=true
 
 # Our ODE locomotion robots against the original MuJoCo models (Debian's libmujoco-dev,
 # installed here on demand; the tool is not part of fdpi). MJCF: the Gymnasium v4 XMLs.
