@@ -87,6 +87,13 @@ add_library(fdpi_suite STATIC ${FDPI_SUITE_LIB_SOURCES})
 target_include_directories(fdpi_suite PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(fdpi_suite PUBLIC FDPI_VERSION="${PROJECT_VERSION}")
 target_link_libraries(fdpi_suite PUBLIC fdpi_sim fdpi_rl)
+# the commit the binary comes from, regenerated at every build (scripts/commit.cmake)
+add_custom_target(fdpi_commit ALL
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/fdpi_commit.hpp
+          -P ${CMAKE_SOURCE_DIR}/scripts/commit.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/fdpi_commit.hpp)
+add_dependencies(fdpi_suite fdpi_commit)
+target_include_directories(fdpi_suite PRIVATE ${CMAKE_BINARY_DIR}/generated)
 
 add_executable(fdpi suite/main.cpp)
 target_link_libraries(fdpi PRIVATE fdpi_suite)

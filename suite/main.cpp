@@ -8,6 +8,7 @@
 #include "sim/core/registry.hpp"
 #include "suite/args.hpp"
 #include "suite/commands/commands.hpp"
+#include "suite/version.hpp"
 
 namespace {
 
@@ -58,7 +59,7 @@ int main(int argc, char** argv) {
     if (cmd == "algos") return fdpi::suite::cmd_algos(args);
     if (cmd == "status") return fdpi::suite::cmd_status(args);
     if (cmd == "--version" || cmd == "version") {
-      std::printf("fdpi %s\n", FDPI_VERSION);
+      std::printf("fdpi %s (commit %s)\n", fdpi::suite::version(), fdpi::suite::commit());
       return 0;
     }
     std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, run, status, algos, scripted-table, help)\n", cmd.c_str());

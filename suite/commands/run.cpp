@@ -31,6 +31,7 @@
 #include "sim/core/registry.hpp"
 #include "suite/args.hpp"
 #include "suite/commands/commands.hpp"
+#include "suite/version.hpp"
 
 namespace fdpi::suite {
 using rl::Settings;
@@ -61,8 +62,9 @@ struct Status {
   fs::path dir;
   std::string started = utc_now();
   void write(const std::string& status, const std::string& msg) const {
-    nlohmann::json j = {{"status", status}, {"message", msg},      {"pid", long(getpid())},
-                        {"host", host_name()}, {"started", started}, {"updated", utc_now()}};
+    nlohmann::json j = {{"status", status},       {"message", msg},      {"pid", long(getpid())},
+                        {"host", host_name()},    {"started", started}, {"updated", utc_now()},
+                        {"commit", commit()}};
     try {
       rl::write_file_atomic(dir / "status.json", j.dump(2) + "\n");
     } catch (const std::exception& e) {
@@ -354,6 +356,7 @@ void write_config(const fs::path& dir, const std::string& algo, const std::strin
   j["env"] = env_id;
   j["seed"] = seed;
   j["version"] = FDPI_VERSION;
+  j["commit"] = commit();
   nlohmann::ordered_json set = nlohmann::ordered_json::object();
   for (const auto& [k, v] : s.values()) set[k] = v;  // doubles round-trip exactly
   j["settings"] = set;
@@ -432,6 +435,17 @@ int cmd_resume(const std::string& out) {
   }
   Status st{dir};
   if (fs::exists(dir / "status.json")) st.started = read_json(dir / "status.json").value("started", st.started);
+  // every resume is recorded; one by another binary is said aloud (its numbers continue the
+  // trial but are not bit-identical to what the first binary would have computed)
+  const std::string first = cfg.value("commit", std::string("unknown"));
+  if (first != commit())
+    std::fprintf(stderr, "warning: %s was started by commit %s and is resumed by commit %s: the rows from here on "
+                 "are not bit-identical to an uninterrupted run of the first binary\n", out.c_str(), first.c_str(), commit());
+  {
+    std::ofstream f(dir / "resumes.log", std::ios::app);
+    f << utc_now() << " host " << host_name() << " pid " << getpid() << " commit " << commit()
+      << (first != commit() ? " (differs from the first, " + first + ")" : std::string()) << "\n";
+  }
   const int rc = run_trial(algo, env_id, s, seed, dir, out, true, st);
   ::close(lock);
   return rc;
