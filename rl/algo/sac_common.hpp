@@ -95,9 +95,15 @@ class SacCommon {
 #pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
     for (int m = 0; m < 2; ++m) y[m] = &(m == 0 ? t.a : t.b)->forward_target(X, U);
     out = y[0]->col(t.col);
-    for (Eigen::Index i = 0; i < out.size(); ++i)
+    twin_gap_ = 0;
+    for (Eigen::Index i = 0; i < out.size(); ++i) {
+      twin_gap_ += std::abs(double(out(i)) - double((*y[1])(i, t.col)));
       out(i) = t.op == Reduce::Min ? std::min(out(i), (*y[1])(i, t.col)) : std::max(out(i), (*y[1])(i, t.col));
+    }
+    twin_gap_ /= double(std::max<Eigen::Index>(1, out.size()));
   }
+  // mean |member a − member b| of the last twin_target()
+  double last_twin_gap() const { return twin_gap_; }
 
   // eq. (10) target: y_Q = r + (1−d)γ(min(Q̄1, Q̄2)(x', a') − α log π(a'|x')), a' from the
   // current policy with noise eps_next; r may be penalised by the caller
@@ -263,6 +269,7 @@ class SacCommon {
   // workspaces
   Mat<S> next_u_, vals_, dvals_, du_;
   Eigen::Matrix<uint8_t, Eigen::Dynamic, Eigen::Dynamic> pick_a_;
+  double twin_gap_ = 0;
   int cur_k_ = -1;  // twin count of the workspaces above; the others are parked by count
   std::array<Mat<S>, 9> park_vals_, park_dvals_;
   std::array<Eigen::Matrix<uint8_t, Eigen::Dynamic, Eigen::Dynamic>, 9> park_pick_;

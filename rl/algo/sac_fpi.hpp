@@ -47,6 +47,7 @@ class SacFpi : public OffPolicyAlgorithm<S> {
   void targets(const Batch<S>& b, const Mat<S>& eps_next) {
     k_.sac_target(b, b.r, {&q1_, &q2_, Reduce::Min}, eps_next, yq_);
     k_.cdf_target(b, {&g1_, &g2_, Reduce::Max}, k_.next_action(), gamma_c_, yg_);
+    g_twin_gap_ = k_.last_twin_gap();
     k_.twin_target({&r1_, &r2_, Reduce::Min}, b.x2, k_.next_action(), yr_);
     for (Eigen::Index i = 0; i < yr_.size(); ++i)
       yr_(i) = (S(1) - b.c(i)) + (S(1) - b.d(i)) * b.c(i) * S(gamma_c_) * std::clamp(yr_(i), S(0), S(1));
@@ -148,11 +149,24 @@ class SacFpi : public OffPolicyAlgorithm<S> {
     m.put("CriticalBand", std::exp(log_cg_.value));
     m.put("Lambda1", lam1_.value);
     m.put("Lambda2", lam2_.value);
+    // diagnostics of the feasibility estimate (issue: the paradox instruments): the twin
+    // disagreement of the G target, the bias of its max over the mean (= half the gap), and
+    // the mean max G at the new actions on cost-free states far from every hazard (whose
+    // true G is near 0)
+    m.put("Diag/G_twin_gap", g_twin_gap_);
+    m.put("Diag/G_target_bias", 0.5 * g_twin_gap_);
+    double far_n = 0, far_g = 0;
+    if (b.far.size() == b.size())
+      for (Eigen::Index i = 0; i < b.size(); ++i)
+        if (b.far(i) > 0) far_n += 1, far_g += double(gold_(i));
+    m.put("Diag/G_far", far_n > 0 ? far_g / far_n : 0.0);
+    m.put("Diag/far_share", far_n / double(b.size()));
   }
 
   std::vector<std::string> metric_names() const override {
-    return {"Loss/Q", "Loss/G", "Loss/Gr", "Loss/pi", "Alpha", "Entropy", "Value/G", "CriticalBand", "Lambda1",
-            "Lambda2"};
+    return {"Loss/Q",       "Loss/G",   "Loss/Gr", "Loss/pi",         "Alpha",
+            "Entropy",      "Value/G",  "CriticalBand", "Lambda1", "Lambda2",
+            "Diag/G_twin_gap", "Diag/G_target_bias", "Diag/G_far", "Diag/far_share"};
   }
   std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() override {
     std::vector<std::pair<std::string, nn::ParamVec<S>*>> p = {{"pi", &k_.pi().net().params()}};
@@ -187,7 +201,7 @@ class SacFpi : public OffPolicyAlgorithm<S> {
   nn::Critic<S> q1_, q2_, g1_, g2_, r1_, r2_;
   nn::ScalarParam log_cg_, lam1_, lam2_;
   double eps_g_, gamma_c_;
-  double fea_ratio_ = 0;
+  double fea_ratio_ = 0, g_twin_gap_ = 0;
   Vec<S> yq_, yg_, yr_, fea_, cri_, gold_, gnew_;
   Mat<S> eps_, eps2_, eps_next_;
 };

@@ -17,6 +17,8 @@ struct Batch {
   nn::Mat<S> x, u, x2;                        // batch × obs, batch × act, batch × obs
   Eigen::Matrix<S, Eigen::Dynamic, 1> r, c, d, lp, ld;  // reward, cost, terminated, log-weights
   Eigen::Matrix<S, Eigen::Dynamic, 1> dual;             // 1 where the dual policy acted
+  // 1 where x is cost-free and far from every hazard (set by the trainer; diagnostics only)
+  Eigen::Matrix<S, Eigen::Dynamic, 1> far;
   void resize(int n, int obs, int act) {
     x.resize(n, obs);
     u.resize(n, act);
@@ -27,6 +29,7 @@ struct Batch {
     lp.resize(n);
     ld.resize(n);
     dual.resize(n);
+    far.setZero(n);
   }
   int size() const { return int(x.rows()); }
 };

@@ -20,6 +20,7 @@ struct EnvSpec {
   std::vector<float> act_high;  // action bounds (act_dim)
   double control_dt = 0.0;      // simulated seconds per env step
   std::string costs;            // what costs, in words (e.g. "hazards")
+  std::vector<int> hazard_obs;  // observation indices of the hazards' lidar bins (none: no hazards)
 };
 
 struct StepResult {

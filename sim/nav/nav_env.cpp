@@ -337,6 +337,9 @@ std::unique_ptr<NavEnv> make_nav_env(const std::string& robot_name, const std::s
   spec.act_high = {1.f, 1.f};
   spec.control_dt = robot->timestep() * kSubsteps;
   spec.costs = c.costs();
+  for (size_t g = 0; g < c.lidar_order.size(); ++g)
+    if (c.lidar_order[g] == Kind::Hazard)
+      for (int k = 0; k < kLidarBins; ++k) spec.hazard_obs.push_back(robot->sensor_dim() + int(g) * kLidarBins + k);
   return std::make_unique<NavEnv>(std::move(spec), std::move(robot), std::move(task));
 }
 
