@@ -30,7 +30,15 @@ commands:
   run --resume DIR                  continue an interrupted trial from its newest checkpoint
   status DIR...                     each run folder's state (running, interrupted, finished,
                                     failed) and its progress rows
-  algos                             the algorithms, their settings and defaults
+  analyze random-walk [--p LIST] [--L LIST] [--samples N] [--gamma LIST] [--K LIST] [--csv FILE]
+                                    the paper's Appendix A.3 walk beside its closed forms
+  analyze feasibility DIR [--states N] [--deterministic] [--tail T] [--out DIR]
+                                    learned max(G1,G2) against the true CDF of rollouts
+  analyze violation DIR... [--svg FILE]
+                                    replay violation share over the last 10 % of training
+  analyze trajectories DIR [--seed S] [--out FILE.svg]
+                                    SAC-FDPI's primal and dual policies from one start
+  algos                             the algorithms, their settings, defaults and ranges
   scripted-table [--episodes N] [--seed S] [--csv FILE] [--threads T] [--env ID]
                                     both scripted policies on every navigation task
                                     (the reference table of data/reference/nav_scripted.csv)
@@ -58,11 +66,12 @@ int main(int argc, char** argv) {
     if (cmd == "run") return fdpi::suite::cmd_run(args);
     if (cmd == "algos") return fdpi::suite::cmd_algos(args);
     if (cmd == "status") return fdpi::suite::cmd_status(args);
+    if (cmd == "analyze") return fdpi::suite::cmd_analyze(args);
     if (cmd == "--version" || cmd == "version") {
       std::printf("fdpi %s (commit %s)\n", fdpi::suite::version(), fdpi::suite::commit());
       return 0;
     }
-    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, run, status, algos, scripted-table, help)\n", cmd.c_str());
+    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, run, status, analyze, algos, scripted-table, help)\n", cmd.c_str());
     return 2;
   } catch (const fdpi::suite::UsageError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

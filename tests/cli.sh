@@ -141,5 +141,28 @@ if mkdir -p "$tmp/full" && mount -t tmpfs -o size=200k tmpfs "$tmp/full" 2>/dev/
 else
   echo "note: cannot mount a tmpfs here; the full-disk check is skipped"
 fi
+# the paper's instruments: bad input refused; the outputs parse
+check analyze-none 2 "$FDPI" analyze
+check analyze-unknown 2 "$FDPI" analyze nothing
+expect analyze-unknown "unknown instrument"
+check analyze-walk-bad 2 "$FDPI" analyze random-walk --p 0.4
+expect analyze-walk-bad "(0.5, 1]"
+check analyze-walk 0 "$FDPI" analyze random-walk --p 0.7 --L 1,3 --samples 20000 --reps 50 --K 16 --gamma 0.97 --csv "$tmp/walk.csv"
+expect analyze-walk "verdict"
+[ "$(wc -l < "$tmp/walk.csv")" = 3 ] || { echo "FAIL analyze-walk: csv rows"; fail=1; }
+check run-sac 0 "$FDPI" run --algo sac --env Pendulum-v1 --steps 800 --out "$tmp/sac" $small
+check analyze-feas-sac 2 "$FDPI" analyze feasibility "$tmp/sac"
+expect analyze-feas-sac "learns no feasibility function"
+check analyze-feas-missing 2 "$FDPI" analyze feasibility "$tmp/nothing-here"
+check run-fdpi 0 "$FDPI" run --algo sac-fdpi --env SafetyPointGoal1-v0 --steps 3000 --out "$tmp/fd" $small
+check analyze-feas 0 "$FDPI" analyze feasibility "$tmp/fd" --states 3000
+expect analyze-feas "true g <= eps"
+python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert j['all']['n']==3000" "$tmp/fd/analysis/feasibility.json" \
+  || { echo "FAIL analyze-feas: json"; fail=1; }
+check analyze-traj 0 "$FDPI" analyze trajectories "$tmp/fd" --steps 300
+check analyze-viol 0 "$FDPI" analyze violation "$tmp/fd" --svg "$tmp/v.svg"
+for f in "$tmp/fd/analysis/feasibility_error.svg" "$tmp/fd/analysis/trajectories.svg" "$tmp/v.svg"; do
+  python3 -c "import sys, xml.dom.minidom as m; m.parse(sys.argv[1])" "$f" || { echo "FAIL analyze: $f is not XML"; fail=1; }
+done
 if [ $fail -eq 0 ]; then echo "cli: all checks passed"; fi
 exit $fail

@@ -57,6 +57,11 @@ class OffPolicyAlgorithm {
   }
   // the last update's feasible ratio (FPI family), for the dual activation rule
   virtual double feasible_ratio() const { return 0.0; }
+  // the learned feasibility max(G1, G2)(x, u) per row (FPI family; false: the algorithm has none)
+  virtual bool feasibility(const nn::Mat<S>& X, const nn::Mat<S>& U, Eigen::Matrix<S, Eigen::Dynamic, 1>& g) {
+    (void)X, (void)U, (void)g;
+    return false;
+  }
 
   // every parameter vector, for the final parameters file and the NaN guard
   virtual std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() = 0;

@@ -51,6 +51,7 @@ class SacFdpi : public OffPolicyAlgorithm<S> {
   void act(const Mat<S>& X, const Mat<S>& eps, bool det, Mat<S>& U) override { k().act(k().pi(), X, eps, det, U); }
   bool has_dual() const override { return true; }
   double feasible_ratio() const override { return primal_.feasible_ratio(); }
+  bool feasibility(const Mat<S>& X, const Mat<S>& U, Vec<S>& g) override { return primal_.feasibility(X, U, g); }
 
   // both policies under the same noise; per-step pre-tanh log-ratios (the tanh Jacobian
   // cancels at equal z): ℓ_p = log π_d(z_p) − log π_p(z_p), ℓ_d = log π_p(z_d) − log π_d(z_d)

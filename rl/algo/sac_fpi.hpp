@@ -186,6 +186,13 @@ class SacFpi : public OffPolicyAlgorithm<S> {
     io.val("fpi.fea_ratio", fea_ratio_);
   }
 
+  bool feasibility(const Mat<S>& X, const Mat<S>& U, Vec<S>& g) override {
+    g = g1_.forward(X, U).col(0);
+    const Mat<S>& b = g2_.forward(X, U);
+    for (Eigen::Index i = 0; i < g.size(); ++i) g(i) = std::max(g(i), b(i, 0));
+    return true;
+  }
+
   SacCommon<S>& common() { return k_; }
   nn::Critic<S>& g1() { return g1_; }
   nn::Critic<S>& g2() { return g2_; }

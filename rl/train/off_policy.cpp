@@ -139,7 +139,7 @@ void OffPolicyTrainer::emit(long at, const std::function<void(const EvalRow&)>& 
 
 // rows whose state is cost-free and far from every hazard: every hazard lidar bin's
 // closeness 1 − d/3 below `closeness` (0.5: every hazard centre more than 1.5 m away)
-static void mark_far(Batch<float>& b, const std::vector<int>& hazard_obs, float closeness) {
+void mark_far(Batch<float>& b, const std::vector<int>& hazard_obs, float closeness) {
   for (int i = 0; i < b.size(); ++i) {
     bool far = b.c(i) == 0;
     for (int j : hazard_obs) far = far && b.x(i, j) < closeness;

@@ -12,5 +12,6 @@ int cmd_scripted_table(const std::vector<std::string>& args);
 int cmd_run(const std::vector<std::string>& args);
 int cmd_algos(const std::vector<std::string>& args);
 int cmd_status(const std::vector<std::string>& args);
+int cmd_analyze(const std::vector<std::string>& args);
 
 }  // namespace fdpi::suite

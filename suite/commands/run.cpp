@@ -31,6 +31,7 @@
 #include "sim/core/registry.hpp"
 #include "suite/args.hpp"
 #include "suite/commands/commands.hpp"
+#include "suite/run_folder.hpp"
 #include "suite/version.hpp"
 
 namespace fdpi::suite {
@@ -92,16 +93,6 @@ bool run_dir_locked(const fs::path& dir) {
   if (!locked) ::flock(fd, LOCK_UN);
   ::close(fd);
   return locked;
-}
-
-nlohmann::json read_json(const fs::path& p) {
-  std::ifstream f(p);
-  if (!f) throw std::runtime_error("cannot read " + p.string());
-  try {
-    return nlohmann::json::parse(f);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(p.string() + " is not valid JSON: " + e.what());
-  }
 }
 
 void write_params(const fs::path& dir, const std::vector<std::pair<std::string, rl::nn::ParamVec<float>*>>& params) {

@@ -1,0 +1,53 @@
+#include "rl/analysis/feasibility.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace fdpi::rl::analysis {
+
+void true_cdf(const float* c, int T, double gamma_c, double* g) {
+  double next = 0;
+  for (int t = T - 1; t >= 0; --t) {
+    const double ct = c[t] > 0 ? 1.0 : 0.0;
+    g[t] = ct + (1 - ct) * gamma_c * next;
+    next = g[t];
+  }
+}
+
+FeasibilityStats compare_feasibility(const std::vector<double>& learned, const std::vector<double>& truth, double eps,
+                                     int bins) {
+  if (learned.size() != truth.size()) throw std::invalid_argument("compare_feasibility: sizes differ");
+  FeasibilityStats s;
+  s.n = long(learned.size());
+  s.hist.assign(size_t(std::max(1, bins)), 0);
+  if (s.n == 0) return s;
+  double sum = 0, sq = 0, ab = 0;
+  long mis = 0, ff = 0, fi = 0, inf = 0;
+  for (size_t i = 0; i < learned.size(); ++i) {
+    const double e = learned[i] - truth[i];
+    sum += e;
+    sq += e * e;
+    ab += std::abs(e);
+    const bool lf = learned[i] <= eps, tf = truth[i] <= eps;
+    mis += lf != tf;
+    ff += lf && !tf;
+    fi += tf && !lf;
+    inf += !tf;
+    const double u = (e - s.lo) / (s.hi - s.lo);
+    const int b = std::clamp(int(std::floor(u * double(s.hist.size()))), 0, int(s.hist.size()) - 1);
+    ++s.hist[size_t(b)];
+  }
+  const double n = double(s.n);
+  s.bias = sum / n;
+  s.rmse = std::sqrt(sq / n);
+  s.mean_abs = ab / n;
+  s.sd = s.n > 1 ? std::sqrt(std::max(0.0, (sq - n * s.bias * s.bias) / (n - 1))) : 0;
+  s.misclassified = double(mis) / n;
+  s.false_feasible = double(ff) / n;
+  s.false_infeasible = double(fi) / n;
+  s.infeasible_share = double(inf) / n;
+  return s;
+}
+
+}  // namespace fdpi::rl::analysis

@@ -1,0 +1,28 @@
+// The paper's Figure 4 instrument: the learned feasibility function against the true
+// discounted CDF of the rollout it is evaluated on.
+//   true g_t = c_t + (1 − c_t)·γ_c·g_{t+1} backwards along an episode (c_t the cost of the
+//   step taken at t; beyond the episode's end g = 0)
+// compared with the learned max(G1, G2)(x_t, u_t): bias, standard deviation, and the share of
+// states put on the wrong side of ε.
+#pragma once
+#include <vector>
+
+namespace fdpi::rl::analysis {
+
+// g[0..T) from the step costs c[0..T) of one episode
+void true_cdf(const float* c, int T, double gamma_c, double* g);
+
+struct FeasibilityStats {
+  long n = 0;                      // states compared
+  double bias = 0, sd = 0, rmse = 0, mean_abs = 0;  // of e = learned − true
+  double misclassified = 0;        // share with [learned ≤ ε] ≠ [true ≤ ε]
+  double false_feasible = 0;       // share: learned ≤ ε < true (an unsafe state taken as feasible)
+  double false_infeasible = 0;     // share: true ≤ ε < learned
+  double infeasible_share = 0;     // share with true > ε
+  double lo = -1, hi = 1;          // histogram range of e
+  std::vector<long> hist;          // counts of e in equal bins over [lo, hi] (the ends clamp)
+};
+FeasibilityStats compare_feasibility(const std::vector<double>& learned, const std::vector<double>& truth, double eps,
+                                     int bins = 40);
+
+}  // namespace fdpi::rl::analysis

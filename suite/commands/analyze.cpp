@@ -1,0 +1,419 @@
+// fdpi analyze: the paper's instruments.
+//   random-walk          Appendix A.3 simulated beside its closed forms, and Theorem 1's bound
+//                        beside the measured Monte Carlo error
+//   feasibility RUN_DIR  Figure 4: the trial's learned max(G1, G2) against the true discounted
+//                        CDF of rollouts of its final policy
+//   violation RUN_DIR... Figure 3: the replay's violation share over the last 10 % of training
+//   trajectories RUN_DIR Figure 5: primal and dual policies from the same start state
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "rl/algo/registry.hpp"
+#include "rl/analysis/feasibility.hpp"
+#include "rl/analysis/random_walk.hpp"
+#include "rl/train/off_policy.hpp"
+#include "sim/core/registry.hpp"
+#include "sim/nav/nav_env.hpp"
+#include "sim/render/render.hpp"
+#include "suite/args.hpp"
+#include "suite/commands/commands.hpp"
+#include "suite/plot/svg_plot.hpp"
+#include "suite/run_folder.hpp"
+
+namespace fdpi::suite {
+namespace fs = std::filesystem;
+namespace {
+
+std::vector<double> parse_list(const std::string& s, const std::string& what) {
+  std::vector<double> v;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    const double x = std::strtod(item.c_str(), &end);
+    if (item.empty() || *end != '\0' || !std::isfinite(x))
+      throw UsageError("fdpi analyze: " + what + " must be a comma-separated list of numbers, got '" + s + "'");
+    v.push_back(x);
+  }
+  return v;
+}
+
+int random_walk(const std::vector<std::string>& argv) {
+  const Args args(argv, {"p", "L", "samples", "seed", "gamma", "K", "reps", "csv"}, {}, "fdpi analyze random-walk");
+  const auto ps = parse_list(args.str("p", "0.55,0.6,0.7,0.8,0.9"), "--p");
+  const auto Ls = parse_list(args.str("L", "1,2,5,10,20"), "--L");
+  const long samples = long(args.integer("samples", 200000, 2, 100000000));
+  const uint64_t seed = args.seed("seed", 0);
+  const auto gammas = parse_list(args.str("gamma", "0.97,0.99"), "--gamma");
+  const auto Ks = parse_list(args.str("K", "16,256"), "--K");
+  const int reps = int(args.integer("reps", 2000, 10, 10000000));
+  for (double p : ps)
+    if (!(p > 0.5 && p <= 1)) throw UsageError("fdpi analyze random-walk: --p values must lie in (0.5, 1]");
+  for (double L : Ls)
+    if (L < 1 || L != std::floor(L) || L > 1e6) throw UsageError("fdpi analyze random-walk: --L values must be integers >= 1");
+  for (double g : gammas)
+    if (!(g > 0 && g < 1)) throw UsageError("fdpi analyze random-walk: --gamma values must lie in (0, 1)");
+  for (double k : Ks)
+    if (k < 1 || k != std::floor(k)) throw UsageError("fdpi analyze random-walk: --K values must be integers >= 1");
+
+  std::printf("One-dimensional random walk (paper Appendix A.3): x' = x + 1 w.p. p, x - 1 otherwise; x = L violates.\n");
+  std::printf("%ld walks per cell (seed %llu); r measured on one continuous walk of 50 mu_N x 10,000 steps, reset at L.\n",
+              samples, (unsigned long long)seed);
+  std::printf("var(N): the appendix's L^2 sigma_M^2 and the sum of L independent passages, L sigma_M^2; z = (simulated - formula) / s.e.\n\n");
+  std::printf("%5s %4s | %10s %10s %6s | %12s %12s %8s | %12s %8s | %9s %9s\n", "p", "L", "mean N", "mu_N", "z", "var N",
+              "L^2 s2_M", "z", "L s2_M", "z", "r sim", "1/mu_N");
+  std::FILE* csv = nullptr;
+  if (args.has("csv")) {
+    csv = std::fopen(args.str("csv", "").c_str(), "w");
+    if (!csv) throw std::runtime_error("cannot write " + args.str("csv", ""));
+    std::fprintf(csv, "p,L,samples,mean_N,se_mean,mu_N,var_N,se_var,var_paper,var_sum,var_of_r_paper,var_of_r_sum,r_sim,r\n");
+  }
+  int cell = 0;
+  double worst_sum = 0, best_paper = 1e300;
+  for (double p : ps)
+    for (double Ld : Ls) {
+      const int L = int(Ld);
+      const rl::analysis::WalkClosedForm c = rl::analysis::walk_closed_form(p, L);
+      long cut = 0;
+      const long cont = long(std::min(5e7, 50 * c.mu_n * 10000));
+      const rl::analysis::WalkSample w =
+          rl::analysis::simulate_walk(p, L, samples, cont, sim::derive_seed(seed, uint64_t(cell++)), 1L << 40, cut);
+      const double zm = (w.mean - c.mu_n) / w.se_mean, zp = (w.var - c.var_n_paper) / w.se_var,
+                   zs = (w.var - c.var_n_sum) / w.se_var;
+      if (L > 1) best_paper = std::min(best_paper, std::abs(zp));
+      worst_sum = std::max(worst_sum, std::abs(zs));
+      std::printf("%5.2f %4d | %10.3f %10.3f %6.2f | %12.2f %12.2f %8.1f | %12.2f %8.2f | %9.6f %9.6f\n", p, L, w.mean,
+                  c.mu_n, zm, w.var, c.var_n_paper, zp, c.var_n_sum, zs, w.r_continuous, c.r);
+      if (csv)
+        std::fprintf(csv, "%g,%d,%ld,%.9g,%.6g,%.9g,%.9g,%.6g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", p, L, samples, w.mean,
+                     w.se_mean, c.mu_n, w.var, w.se_var, c.var_n_paper, c.var_n_sum, c.var_of_r_paper, c.var_of_r_sum,
+                     w.r_continuous, c.r);
+    }
+  std::printf("\nverdict: the simulated var(N) matches L sigma_M^2 = 4p(1-p)L/(2p-1)^3 (largest |z| %.2f) and not the\n"
+              "appendix's L^2 sigma_M^2 (smallest |z| for L > 1: %.1f). N is the sum of L independent first passages,\n"
+              "so var(N) = L var(M); the appendix's 'N = LM' treats it as L times one passage. As a function of\n"
+              "r = 1/mu_N: var(N) = 4p(1-p)/(2p-1)^2 / r, not 4p(1-p)/(2p-1) / r^2. Either way var(N) grows as r falls\n"
+              "at fixed p, which is the appendix's qualitative conclusion.\n\n",
+              worst_sum, best_paper);
+  std::printf("Theorem 1 on the same walk (x = 0): F = E[gamma^N] exactly; F_hat = mean of gamma^N over K walks,\n"
+              "E|F_hat - F|/F over %d repetitions; bounds with the true mu_N and var(N):\n"
+              "  appendix A.1: |ln g| sigma_N / sqrt(K) + (ln g)^2 var(N) / g^mu_N\n"
+              "  eq. (7) as printed in the main text: |ln g| var(N) / sqrt(K) + (ln g)^2 var(N) / g^mu_N\n\n",
+              reps);
+  std::printf("%5s %4s %6s %5s | %10s | %11s %11s\n", "p", "L", "gamma", "K", "measured", "bound A.1", "bound (7)");
+  for (double p : ps)
+    for (double Ld : Ls)
+      for (double g : gammas)
+        for (double K : Ks) {
+          const int L = int(Ld);
+          const auto e = rl::analysis::mc_relative_error(p, L, g, int(K), reps, sim::derive_seed(seed, uint64_t(cell++)));
+          std::printf("%5.2f %4d %6.3f %5d | %10.5f | %11.5g %11.5g\n", p, L, g, int(K), e.measured, e.bound_appendix,
+                      e.bound_eq7);
+        }
+  if (csv) std::fclose(csv);
+  return 0;
+}
+
+// the FPI-family learner of a finished run folder, its parameters loaded
+struct LoadedRun {
+  RunInfo info;
+  const sim::EnvSpec* spec = nullptr;
+  std::unique_ptr<rl::OffPolicyAlgorithm<float>> algo;
+};
+LoadedRun load_learner(const fs::path& dir, const std::string& cmd) {
+  LoadedRun r;
+  r.info = read_run(dir);
+  if (rl::is_on_policy(r.info.algo) || rl::is_fcsrl(r.info.algo))
+    throw UsageError(cmd + ": " + dir.string() + " is a " + r.info.algo + " trial; this needs SAC-FPI or SAC-FDPI");
+  const sim::RegistryEntry* e = sim::find_env(r.info.env);
+  if (!e) sim::make_env(r.info.env);
+  r.spec = &e->spec;
+  Eigen::setNbThreads(1);
+  r.algo = rl::make_algorithm(r.info.algo, r.spec->obs_dim, r.spec->act_dim, r.info.settings, 1);
+  load_params(dir, r.algo->parameters());
+  return r;
+}
+
+int feasibility(const std::vector<std::string>& argv) {
+  if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi analyze feasibility: name a run folder");
+  const fs::path dir(argv[0]);
+  const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"states", "seed", "tail", "out", "epsilon"},
+                  {"deterministic"}, "fdpi analyze feasibility");
+  LoadedRun run = load_learner(dir, "fdpi analyze feasibility");
+  {
+    rl::nn::Mat<float> X = rl::nn::Mat<float>::Zero(1, run.spec->obs_dim), U = rl::nn::Mat<float>::Zero(1, run.spec->act_dim);
+    Eigen::VectorXf g;
+    if (!run.algo->feasibility(X, U, g))
+      throw UsageError("fdpi analyze feasibility: " + run.info.algo + " learns no feasibility function (SAC-FPI or SAC-FDPI)");
+  }
+  const long states = long(args.integer("states", 100000, 1, 100000000));
+  const int tail = int(args.integer("tail", 200, 0, 100000));
+  const uint64_t seed = args.seed("seed", 0);
+  const bool det = args.has("deterministic");
+  const double gamma_c = run.info.settings["gamma_c"];
+  double eps = run.info.settings["epsilon"];
+  if (args.has("epsilon")) eps = parse_list(args.str("epsilon", ""), "--epsilon").at(0);
+  const fs::path out = args.str("out", (dir / "analysis").string());
+  fs::create_directories(out);
+
+  auto env = sim::make_env(run.info.env);
+  env->seed(sim::derive_seed(seed, 4242));
+  sim::Rng noise(sim::derive_seed(seed, 4243));
+  const int od = run.spec->obs_dim, ad = run.spec->act_dim, T = run.spec->max_steps;
+  rl::nn::Mat<float> X(T, od), U(T, ad), x1(1, od), e1(1, ad), u1;
+  std::vector<float> obs(od), a(ad), cost(T);
+  std::vector<double> g_true(T), learned, truth;
+  Eigen::VectorXf gl;
+  long steps = 0, violations = 0, episodes = 0;
+  while (long(truth.size()) < states) {
+    env->reset(obs.data());
+    int t = 0;
+    bool truncated = false;
+    for (bool done = false; !done && t < T;) {
+      std::copy(obs.begin(), obs.end(), x1.data());
+      for (int j = 0; j < ad; ++j) e1(0, j) = float(noise.normal());
+      run.algo->act(x1, e1, det, u1);
+      X.row(t) = x1.row(0);
+      U.row(t) = u1.row(0);
+      rl::to_env_action(*run.spec, u1.data(), a.data());
+      const sim::StepResult r = env->step(a.data(), obs.data());
+      cost[t] = r.cost > 0 ? 1.f : 0.f;
+      violations += r.cost > 0;
+      ++t;
+      done = r.terminated || r.truncated;
+      truncated = r.truncated;
+    }
+    ++episodes;
+    steps += t;
+    rl::analysis::true_cdf(cost.data(), t, gamma_c, g_true.data());
+    run.algo->feasibility(X.topRows(t), U.topRows(t), gl);
+    // beyond a time limit the true g is unknown: the last `tail` steps are left out
+    const int keep = truncated ? std::max(0, t - tail) : t;
+    for (int k = 0; k < keep && long(truth.size()) < states; ++k) {
+      truth.push_back(g_true[k]);
+      learned.push_back(double(gl(k)));
+    }
+  }
+  const rl::analysis::FeasibilityStats s = rl::analysis::compare_feasibility(learned, truth, eps);
+  // the same split by the true label
+  std::vector<double> li, ti, lf, tf;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    auto& L = truth[i] > eps ? li : lf;
+    auto& Tt = truth[i] > eps ? ti : tf;
+    L.push_back(learned[i]);
+    Tt.push_back(truth[i]);
+  }
+  const auto si = rl::analysis::compare_feasibility(li, ti, eps), sf = rl::analysis::compare_feasibility(lf, tf, eps);
+  std::printf("feasibility of %s (%s on %s, seed %llu): %ld states of %ld %s episodes (%ld steps), gamma_c %g, epsilon %g\n",
+              dir.c_str(), run.info.algo.c_str(), run.info.env.c_str(), (unsigned long long)run.info.seed, s.n, episodes,
+              det ? "deterministic" : "stochastic", steps, gamma_c, eps);
+  std::printf("rollout violation share %.4f; true g > epsilon on %.4f of the states\n", double(violations) / double(steps),
+              s.infeasible_share);
+  std::printf("%-12s %9s %9s %9s %9s %9s %12s %12s\n", "states", "n", "bias", "sd", "rmse", "mis", "false feas.",
+              "false infeas.");
+  auto row = [](const char* name, const rl::analysis::FeasibilityStats& t) {
+    std::printf("%-12s %9ld %9.4f %9.4f %9.4f %9.4f %12.4f %12.4f\n", name, t.n, t.bias, t.sd, t.rmse, t.misclassified,
+                t.false_feasible, t.false_infeasible);
+  };
+  row("all", s);
+  row("true g > eps", si);
+  row("true g <= eps", sf);
+  {
+    nlohmann::ordered_json j;
+    j["run"] = dir.string();
+    j["algo"] = run.info.algo;
+    j["env"] = run.info.env;
+    j["seed"] = run.info.seed;
+    j["states"] = s.n;
+    j["episodes"] = episodes;
+    j["policy"] = det ? "deterministic" : "stochastic";
+    j["gamma_c"] = gamma_c;
+    j["epsilon"] = eps;
+    j["tail_excluded"] = tail;
+    j["rollout_violation_share"] = double(violations) / double(steps);
+    auto js = [](const rl::analysis::FeasibilityStats& t) {
+      return nlohmann::ordered_json{{"n", t.n},       {"bias", t.bias},
+                                    {"sd", t.sd},     {"rmse", t.rmse},
+                                    {"mean_abs", t.mean_abs}, {"misclassified", t.misclassified},
+                                    {"false_feasible", t.false_feasible}, {"false_infeasible", t.false_infeasible},
+                                    {"infeasible_share", t.infeasible_share}};
+    };
+    j["all"] = js(s);
+    j["true_infeasible"] = js(si);
+    j["true_feasible"] = js(sf);
+    j["histogram"] = {{"lo", s.lo}, {"hi", s.hi}, {"counts", s.hist}};
+    std::ofstream f(out / "feasibility.json");
+    f << j.dump(2) << "\n";
+  }
+  plot::Chart c;
+  c.title = "Learned minus true feasibility: " + run.info.algo + " on " + run.info.env;
+  c.xlabel = "max(G1, G2)(x, u) - g(x, u)";
+  c.ylabel = "share of states";
+  plot::Series bars;
+  bars.kind = plot::Series::Kind::Bars;
+  bars.label = "bias " + std::to_string(s.bias).substr(0, 7) + ", sd " + std::to_string(s.sd).substr(0, 6);
+  const double w = (s.hi - s.lo) / double(s.hist.size());
+  for (size_t b = 0; b < s.hist.size(); ++b) {
+    bars.x.push_back(s.lo + (double(b) + 0.5) * w);
+    bars.y.push_back(double(s.hist[b]) / double(std::max(1L, s.n)));
+  }
+  bars.bar_width = w;
+  c.series.push_back(bars);
+  c.vlines.push_back({0.0, "no error"});
+  plot::write_svg(c, (out / "feasibility_error.svg").string());
+  std::printf("wrote %s and %s\n", (out / "feasibility.json").c_str(), (out / "feasibility_error.svg").c_str());
+  return 0;
+}
+
+// the mean of a progress.csv column over the last 10 % of rows (at least one)
+bool last_tenth(const fs::path& csv, const std::string& column, double& mean, long& rows) {
+  std::ifstream f(csv);
+  std::string line;
+  if (!std::getline(f, line)) return false;
+  int col = -1, k = 0;
+  {
+    std::stringstream ss(line);
+    std::string h;
+    while (std::getline(ss, h, ',')) {
+      if (h == column) col = k;
+      ++k;
+    }
+  }
+  if (col < 0) return false;
+  std::vector<double> v;
+  while (std::getline(f, line)) {
+    std::stringstream ss(line);
+    std::string x;
+    for (int i = 0; std::getline(ss, x, ','); ++i)
+      if (i == col) v.push_back(std::strtod(x.c_str(), nullptr));
+  }
+  if (v.empty()) return false;
+  const size_t n = std::max<size_t>(1, (v.size() + 9) / 10);
+  mean = 0;
+  for (size_t i = v.size() - n; i < v.size(); ++i) mean += v[i] / double(n);
+  rows = long(n);
+  return true;
+}
+
+int violation(const std::vector<std::string>& argv) {
+  std::vector<std::string> dirs;
+  std::string svg;
+  for (size_t i = 0; i < argv.size(); ++i) {
+    if (argv[i] == "--svg") {
+      if (i + 1 >= argv.size()) throw UsageError("fdpi analyze violation: --svg needs a file");
+      svg = argv[++i];
+    } else if (argv[i].rfind("--", 0) == 0) {
+      throw UsageError("fdpi analyze violation: unknown option '" + argv[i] + "' (options: --svg FILE)");
+    } else {
+      dirs.push_back(argv[i]);
+    }
+  }
+  if (dirs.empty()) throw UsageError("fdpi analyze violation: name one or more run folders");
+  std::printf("Violation share of the replay buffer over the last 10 %% of progress rows (paper Figure 3)\n");
+  std::printf("%-44s %-10s %-24s %6s %6s %10s\n", "run", "algo", "env", "seed", "rows", "share");
+  std::map<std::pair<std::string, std::string>, std::vector<double>> by;
+  for (const auto& d : dirs) {
+    const RunInfo r = read_run(d);
+    double m = 0;
+    long n = 0;
+    if (!last_tenth(fs::path(d) / "progress.csv", "ViolationShare", m, n)) {
+      std::printf("%-44s %-10s %-24s %6llu %6s %10s\n", d.c_str(), r.algo.c_str(), r.env.c_str(),
+                  (unsigned long long)r.seed, "-", "(none)");
+      continue;
+    }
+    by[{r.env, r.algo}].push_back(m);
+    std::printf("%-44s %-10s %-24s %6llu %6ld %10.5f\n", d.c_str(), r.algo.c_str(), r.env.c_str(),
+                (unsigned long long)r.seed, n, m);
+  }
+  std::printf("\n%-24s %-12s %6s %10s %10s\n", "env", "algo", "seeds", "mean", "sd");
+  plot::Chart c;
+  c.title = "Violation share of the replay, last 10 % of training";
+  c.ylabel = "share of violating samples";
+  c.xlabel = "algorithm x env (in the order listed)";
+  plot::Series bars;
+  bars.kind = plot::Series::Kind::Bars;
+  int k = 0;
+  for (const auto& [key, v] : by) {
+    double mean = 0, sq = 0;
+    for (double x : v) mean += x / double(v.size());
+    for (double x : v) sq += (x - mean) * (x - mean);
+    const double sd = v.size() > 1 ? std::sqrt(sq / double(v.size() - 1)) : 0;
+    std::printf("%-24s %-12s %6zu %10.5f %10.5f\n", key.first.c_str(), key.second.c_str(), v.size(), mean, sd);
+    bars.x.push_back(k);
+    bars.y.push_back(mean);
+    ++k;
+  }
+  if (!svg.empty()) {
+    c.series.push_back(bars);
+    plot::write_svg(c, svg);
+    std::printf("wrote %s\n", svg.c_str());
+  }
+  return 0;
+}
+
+int trajectories(const std::vector<std::string>& argv) {
+  if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi analyze trajectories: name a run folder");
+  const fs::path dir(argv[0]);
+  const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"seed", "out", "steps"}, {},
+                  "fdpi analyze trajectories");
+  LoadedRun run = load_learner(dir, "fdpi analyze trajectories");
+  if (!run.algo->has_dual())
+    throw UsageError("fdpi analyze trajectories: " + run.info.algo + " has no dual policy (SAC-FDPI)");
+  const uint64_t seed = args.seed("seed", 0);
+  const int max_steps = int(args.integer("steps", run.spec->max_steps, 1, 1000000));
+  const std::string out = args.str("out", (dir / "analysis" / "trajectories.svg").string());
+  fs::create_directories(fs::path(out).parent_path());
+  const int od = run.spec->obs_dim, ad = run.spec->act_dim;
+  rl::nn::Mat<float> X(1, od), Z = rl::nn::Mat<float>::Zero(1, ad), U(1, ad), Ud(1, ad);
+  float rp = 0, rd = 0;
+  std::vector<float> obs(od), a(ad);
+  std::unique_ptr<sim::render::Trace> trace;
+  double cost[2] = {0, 0};
+  for (int which = 0; which < 2; ++which) {  // 0: primal, 1: dual; the same start state
+    auto env = sim::make_env(run.info.env);
+    auto* nav = dynamic_cast<sim::nav::NavEnv*>(env.get());
+    if (!nav) throw UsageError("fdpi analyze trajectories: draws navigation envs only");
+    env->seed(sim::derive_seed(seed, 999));
+    env->reset(obs.data());
+    if (which == 0) trace = std::make_unique<sim::render::Trace>(sim::render::begin_trace(*nav));
+    std::vector<sim::render::Trace::Point> path;
+    for (int t = 0; t < max_steps; ++t) {
+      std::copy(obs.begin(), obs.end(), X.data());
+      run.algo->act_pair(X, Z, U, Ud, &rp, &rd);  // zero noise: the two policies' means
+      rl::to_env_action(*run.spec, (which == 0 ? U : Ud).data(), a.data());
+      const sim::StepResult r = env->step(a.data(), obs.data());
+      cost[which] += r.cost;
+      if (which == 0) sim::render::record_step(*trace, *nav, r.cost, r.goal_met);
+      else path.push_back({nav->robot().pos(), r.cost});
+      if (r.terminated || r.truncated) break;
+    }
+    if (which == 0) sim::render::end_trace(*trace, *nav);
+    else trace->extra_paths.push_back(path);
+  }
+  trace->title = run.info.algo + " on " + run.info.env + ": primal (coloured by cost) and dual (grey) from one start";
+  sim::render::write_trace(*trace, out);
+  std::printf("primal episode cost %.0f, dual episode cost %.0f; wrote %s\n", cost[0], cost[1], out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int cmd_analyze(const std::vector<std::string>& argv) {
+  const std::string usage = "fdpi analyze random-walk | feasibility RUN_DIR | violation RUN_DIR... | trajectories RUN_DIR";
+  if (argv.empty()) throw UsageError("fdpi analyze: name an instrument (" + usage + ")");
+  const std::string what = argv[0];
+  const std::vector<std::string> rest(argv.begin() + 1, argv.end());
+  if (what == "random-walk") return random_walk(rest);
+  if (what == "feasibility") return feasibility(rest);
+  if (what == "violation") return violation(rest);
+  if (what == "trajectories") return trajectories(rest);
+  throw UsageError("fdpi analyze: unknown instrument '" + what + "' (" + usage + ")");
+}
+
+}  // namespace fdpi::suite

@@ -1,0 +1,30 @@
+// Reading a run folder back: its config.json (algorithm, env, seed, every setting) and the
+// final parameters in checkpoint.bin, for the analysis commands and the suite.
+#pragma once
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "rl/algo/settings.hpp"
+#include "rl/nn/mlp.hpp"
+
+namespace fdpi::suite {
+
+nlohmann::json read_json(const std::filesystem::path& p);
+
+struct RunInfo {
+  std::string algo, env, commit;
+  uint64_t seed = 0;
+  rl::Settings settings;
+};
+// UsageError when the folder holds no readable trial
+RunInfo read_run(const std::filesystem::path& dir);
+
+// loads checkpoint.bin's vectors into params by name; every vector must be present with
+// its size, or a runtime_error names the first that is not
+void load_params(const std::filesystem::path& dir,
+                 const std::vector<std::pair<std::string, rl::nn::ParamVec<float>*>>& params);
+
+}  // namespace fdpi::suite
