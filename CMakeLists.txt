@@ -85,8 +85,10 @@ file(GLOB_RECURSE FDPI_SUITE_LIB_SOURCES CONFIGURE_DEPENDS suite/*.cpp)
 list(FILTER FDPI_SUITE_LIB_SOURCES EXCLUDE REGEX "suite/main\\.cpp$")
 add_library(fdpi_suite STATIC ${FDPI_SUITE_LIB_SOURCES})
 target_include_directories(fdpi_suite PUBLIC ${CMAKE_SOURCE_DIR})
-target_compile_definitions(fdpi_suite PUBLIC FDPI_VERSION="${PROJECT_VERSION}")
-target_link_libraries(fdpi_suite PUBLIC fdpi_sim fdpi_rl)
+target_compile_definitions(fdpi_suite PUBLIC FDPI_VERSION="${PROJECT_VERSION}" FDPI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# SQLite (Debian's static libsqlite3.a): the campaigns' results store
+find_library(FDPI_SQLITE_LIB NAMES libsqlite3.a sqlite3 REQUIRED)
+target_link_libraries(fdpi_suite PUBLIC fdpi_sim fdpi_rl ${FDPI_SQLITE_LIB} dl m)
 # the commit the binary comes from, regenerated at every build (scripts/commit.cmake)
 add_custom_target(fdpi_commit ALL
   COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/fdpi_commit.hpp

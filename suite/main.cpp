@@ -30,6 +30,11 @@ commands:
   run --resume DIR                  continue an interrupted trial from its newest checkpoint
   status DIR...                     each run folder's state (running, interrupted, finished,
                                     failed) and its progress rows
+  suite list | show NAME | run NAME [--out DIR] [--jobs N] [--rerun] [--retry-failed]
+  suite import DIR... --store FILE  campaigns of data/suites/ (or a .toml file): the trials,
+                                    a core-hour estimate, running them side by side
+  report DIR [--normaliser ALGO] [--safety-gym] [--bootstrap N]
+                                    a campaign folder's tables, normalised scores, figures
   analyze random-walk [--p LIST] [--L LIST] [--samples N] [--gamma LIST] [--K LIST] [--csv FILE]
                                     the paper's Appendix A.3 walk beside its closed forms
   analyze feasibility DIR [--states N] [--deterministic] [--tail T] [--out DIR]
@@ -67,11 +72,13 @@ int main(int argc, char** argv) {
     if (cmd == "algos") return fdpi::suite::cmd_algos(args);
     if (cmd == "status") return fdpi::suite::cmd_status(args);
     if (cmd == "analyze") return fdpi::suite::cmd_analyze(args);
+    if (cmd == "suite") return fdpi::suite::cmd_suite(args);
+    if (cmd == "report") return fdpi::suite::cmd_report(args);
     if (cmd == "--version" || cmd == "version") {
       std::printf("fdpi %s (commit %s)\n", fdpi::suite::version(), fdpi::suite::commit());
       return 0;
     }
-    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, run, status, analyze, algos, scripted-table, help)\n", cmd.c_str());
+    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, run, status, suite, report, analyze, algos, scripted-table, help)\n", cmd.c_str());
     return 2;
   } catch (const fdpi::suite::UsageError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -13,5 +13,7 @@ int cmd_run(const std::vector<std::string>& args);
 int cmd_algos(const std::vector<std::string>& args);
 int cmd_status(const std::vector<std::string>& args);
 int cmd_analyze(const std::vector<std::string>& args);
+int cmd_suite(const std::vector<std::string>& args);
+int cmd_report(const std::vector<std::string>& args);
 
 }  // namespace fdpi::suite

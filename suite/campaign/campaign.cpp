@@ -1,0 +1,277 @@
+#include "suite/campaign/campaign.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#define TOML_HEADER_ONLY 1
+#define TOML_EXCEPTIONS 1
+#include <toml++/toml.h>
+
+#include "rl/algo/registry.hpp"
+#include "rl/train/trial_settings.hpp"
+#include "sim/core/registry.hpp"
+
+namespace fdpi::suite {
+namespace fs = std::filesystem;
+namespace {
+
+std::string num(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+// FNV-1a, 64 bits: a fixed, documented hash (ids must not change between versions)
+uint64_t fnv1a(const std::string& s) {
+  uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+struct Ctx {
+  const std::string& file;
+  [[noreturn]] void fail(const toml::node* n, const std::string& why) const {
+    std::string where = file;
+    if (n && n->source().begin.line > 0) where += ":" + std::to_string(n->source().begin.line);
+    throw CampaignError(where + ": " + why);
+  }
+};
+
+std::string str_of(const Ctx& c, const toml::node& n, const std::string& key) {
+  if (auto v = n.value<std::string>()) return *v;
+  c.fail(&n, "'" + key + "' must be a string");
+}
+
+double num_of(const Ctx& c, const toml::node& n, const std::string& key) {
+  if (auto v = n.value<double>()) return *v;  // integers convert too
+  if (auto b = n.value<bool>()) return *b ? 1.0 : 0.0;
+  c.fail(&n, "'" + key + "' must be a number");
+}
+
+std::vector<std::string> strings_of(const Ctx& c, const toml::node& n, const std::string& key) {
+  const toml::array* a = n.as_array();
+  if (!a) c.fail(&n, "'" + key + "' must be an array of strings");
+  std::vector<std::string> v;
+  for (const toml::node& e : *a) v.push_back(str_of(c, e, key));
+  return v;
+}
+
+std::map<std::string, double> settings_table(const Ctx& c, const toml::node& n, const std::string& where) {
+  const toml::table* t = n.as_table();
+  if (!t) c.fail(&n, "'" + where + "' must be a table of settings");
+  std::map<std::string, double> m;
+  for (const auto& [k, v] : *t) m[std::string(k.str())] = num_of(c, v, where + "." + std::string(k.str()));
+  return m;
+}
+
+}  // namespace
+
+std::string TrialSpec::folder() const { return algo + "-" + env + "-s" + std::to_string(seed) + "-" + id; }
+
+std::vector<std::string> TrialSpec::run_args() const {
+  std::vector<std::string> a = {"run", "--algo", algo, "--env", env, "--seed", std::to_string(seed), "--steps",
+                                std::to_string(steps)};
+  for (const auto& [k, v] : sets) {
+    a.push_back("--set");
+    a.push_back(k + "=" + num(v));
+  }
+  return a;
+}
+
+std::string trial_id(const std::string& algo, const std::string& env, uint64_t seed, long steps,
+                     const std::map<std::string, double>& sets) {
+  std::string canon = algo + "|" + env + "|" + std::to_string(seed) + "|" + std::to_string(steps);
+  for (const auto& [k, v] : sets) canon += "|" + k + "=" + num(v);
+  char b[20];
+  std::snprintf(b, sizeof b, "%012llx", (unsigned long long)(fnv1a(canon) & 0xffffffffffffULL));
+  return b;
+}
+
+Campaign parse_campaign(const std::string& text, const std::string& file) {
+  const Ctx c{file};
+  toml::table root;
+  try {
+    root = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    throw CampaignError(file + ":" + std::to_string(e.source().begin.line) + ": malformed TOML: " +
+                        std::string(e.description()));
+  }
+  Campaign k;
+  k.file = file;
+  static const std::set<std::string> known = {"name",  "purpose", "estimate", "algos",      "envs",
+                                              "seeds", "steps",   "normaliser", "normaliser_table", "set",
+                                              "algo",  "env"};
+  for (const auto& [key, node] : root) {
+    const std::string ks(key.str());
+    if (!known.count(ks)) {
+      std::string list;
+      for (const auto& x : known) list += (list.empty() ? "" : ", ") + x;
+      c.fail(&node, "unknown key '" + ks + "' (accepted: " + list + ")");
+    }
+  }
+  auto need = [&](const char* key) -> const toml::node& {
+    const toml::node* n = root.get(key);
+    if (!n) throw CampaignError(file + ": the campaign needs '" + std::string(key) + "'");
+    return *n;
+  };
+  k.name = str_of(c, need("name"), "name");
+  if (root.get("purpose")) k.purpose = str_of(c, *root.get("purpose"), "purpose");
+  if (root.get("estimate")) k.estimate = str_of(c, *root.get("estimate"), "estimate");
+  k.algos = strings_of(c, need("algos"), "algos");
+  k.envs = strings_of(c, need("envs"), "envs");
+  {
+    const toml::node& s = need("seeds");
+    if (const toml::array* a = s.as_array()) {
+      for (const toml::node& e : *a) {
+        const double v = num_of(c, e, "seeds");
+        if (v < 0 || v != std::floor(v)) c.fail(&e, "seeds must be integers >= 0");
+        k.seeds.push_back(uint64_t(v));
+      }
+    } else {
+      const double v = num_of(c, s, "seeds");
+      if (v < 1 || v != std::floor(v) || v > 10000) c.fail(&s, "seeds must be a count in [1, 10000] or an array");
+      for (uint64_t i = 0; i < uint64_t(v); ++i) k.seeds.push_back(i);
+    }
+  }
+  {
+    const toml::node& s = need("steps");
+    const double v = num_of(c, s, "steps");
+    if (v < 1 || v != std::floor(v) || v > 1e10) c.fail(&s, "steps must be an integer in [1, 1e10]");
+    k.steps = long(v);
+  }
+  if (root.get("normaliser")) k.normaliser = str_of(c, *root.get("normaliser"), "normaliser");
+  if (root.get("normaliser_table")) {
+    k.normaliser_table = str_of(c, *root.get("normaliser_table"), "normaliser_table");
+    if (!root.get("normaliser")) k.normaliser.clear();
+  }
+  if (root.get("set")) k.set_all = settings_table(c, *root.get("set"), "set");
+
+  // algorithms and envs exist
+  std::set<std::string> algo_ids;
+  for (const auto& a : rl::algorithms()) algo_ids.insert(a.id);
+  const toml::node* an = root.get("algos");
+  for (const auto& a : k.algos)
+    if (!algo_ids.count(a)) {
+      std::string list;
+      for (const auto& x : algo_ids) list += (list.empty() ? "" : ", ") + x;
+      c.fail(an, "unknown algorithm '" + a + "' (accepted: " + list + ")");
+    }
+  const toml::node* en = root.get("envs");
+  for (const auto& e : k.envs)
+    if (!sim::find_env(e)) c.fail(en, "unknown env '" + e + "' (see fdpi envs)");
+  if (k.algos.empty() || k.envs.empty() || k.seeds.empty())
+    throw CampaignError(file + ": the grid is empty (algos, envs and seeds must each name at least one)");
+  if (!k.normaliser.empty() && !k.normaliser_table.empty())
+    c.fail(root.get("normaliser"), "give normaliser or normaliser_table, not both");
+  if (!k.normaliser.empty() && !algo_ids.count(k.normaliser))
+    c.fail(root.get("normaliser"), "normaliser '" + k.normaliser + "' is not an algorithm");
+
+  if (const toml::node* t = root.get("algo")) {
+    const toml::table* tab = t->as_table();
+    if (!tab) c.fail(t, "'algo' must hold one table per algorithm ([algo.ID])");
+    for (const auto& [a, node] : *tab) {
+      const std::string as(a.str());
+      if (std::find(k.algos.begin(), k.algos.end(), as) == k.algos.end())
+        c.fail(&node, "[algo." + as + "] names an algorithm the campaign does not run");
+      k.set_algo[as] = settings_table(c, node, "algo." + as);
+    }
+  }
+  if (const toml::node* t = root.get("env")) {
+    const toml::table* tab = t->as_table();
+    if (!tab) c.fail(t, "'env' must hold one table per env ([env.ID])");
+    for (const auto& [e, node] : *tab) {
+      const std::string es(e.str());
+      if (std::find(k.envs.begin(), k.envs.end(), es) == k.envs.end())
+        c.fail(&node, "[env." + es + "] names an env the campaign does not run");
+      k.set_env[es] = settings_table(c, node, "env." + es);
+    }
+  }
+
+  // settings: every key must belong to some algorithm it is applied to, every value in range
+  auto line_of = [&](const std::string& table, const std::string& key) -> const toml::node* {
+    const toml::node* n = root.get(table);
+    if (!n) return nullptr;
+    if (table == "set") return n->as_table() ? n->as_table()->get(key) : n;
+    return n;
+  };
+  for (const auto& [key, v] : k.set_all) {
+    bool any = false;
+    for (const auto& a : k.algos) any = any || rl::trial_settings(a).has(key);
+    if (!any) c.fail(line_of("set", key), "no algorithm of the campaign has the setting '" + key + "'");
+  }
+  for (const auto& algo : k.algos) {
+    const rl::Settings base = rl::trial_settings(algo);
+    auto apply = [&](std::map<std::string, double>& into, const std::map<std::string, double>& from, bool strict,
+                     const toml::node* where) {
+      for (const auto& [key, v] : from) {
+        if (!base.has(key)) {
+          if (strict) c.fail(where, "'" + key + "' is not a setting of " + algo + " (see fdpi algos)");
+          continue;
+        }
+        rl::Settings probe = base;
+        try {
+          probe.set_value(key, v, algo);
+        } catch (const rl::UnknownSetting& e) {
+          c.fail(where, e.what());
+        }
+        into[key] = v;
+      }
+    };
+    for (const auto& env : k.envs) {
+      std::map<std::string, double> sets;
+      apply(sets, k.set_all, false, root.get("set"));
+      if (k.set_algo.count(algo)) apply(sets, k.set_algo[algo], true, root.get("algo"));
+      if (k.set_env.count(env)) apply(sets, k.set_env[env], false, root.get("env"));
+      for (uint64_t seed : k.seeds) {
+        TrialSpec t;
+        t.algo = algo;
+        t.env = env;
+        t.seed = seed;
+        t.steps = k.steps;
+        t.sets = sets;
+        t.id = trial_id(algo, env, seed, k.steps, sets);
+        k.trials.push_back(std::move(t));
+      }
+    }
+  }
+  return k;
+}
+
+Campaign load_campaign(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw CampaignError("cannot read the campaign file " + path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return parse_campaign(ss.str(), path);
+}
+
+std::string suites_dir() {
+  if (const char* e = std::getenv("FDPI_SUITES")) return e;
+  const fs::path here = fs::path("data") / "suites";
+  if (fs::exists(here)) return here.string();
+  return (fs::path(FDPI_SOURCE_DIR) / "data" / "suites").string();
+}
+
+std::string campaign_path(const std::string& name_or_file) {
+  if (name_or_file.size() > 5 && name_or_file.ends_with(".toml")) return name_or_file;
+  const fs::path p = fs::path(suites_dir()) / (name_or_file + ".toml");
+  if (!fs::exists(p)) {
+    std::string list;
+    if (fs::exists(suites_dir()))
+      for (const auto& e : fs::directory_iterator(suites_dir()))
+        if (e.path().extension() == ".toml") list += (list.empty() ? "" : ", ") + e.path().stem().string();
+    throw CampaignError("no campaign '" + name_or_file + "' in " + suites_dir() + " (shipped: " + list +
+                        "; or give a .toml file)");
+  }
+  return p.string();
+}
+
+}  // namespace fdpi::suite

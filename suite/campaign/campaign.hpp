@@ -1,0 +1,69 @@
+// Campaigns: a TOML file naming algorithms × envs × seeds × env steps, with settings for
+// every trial, per algorithm and per env. It expands to trials with stable ids.
+//
+//   name = "quick"
+//   purpose = "the make-run benchmark: ..."        # one line
+//   estimate = "about 12 min on 2 cores"
+//   algos = ["ppo", "ppo-lag", "sac-lag", "sac-fdpi"]
+//   envs = ["SafetyPointGoal1-v0", "SafetyHalfCheetahVelocity-v1"]
+//   seeds = [0, 1, 2]            # or a count: seeds = 3 means 0, 1, 2
+//   steps = 100000
+//   normaliser = "ppo"           # the algorithm scores are divided by (it must be in algos),
+//                                # or normaliser_table = "FILE.csv" (env, return, cost)
+//   [set]                        # every trial, where the algorithm has the setting
+//   eval_episodes = 5
+//   [algo.sac-fdpi]              # per algorithm (applied after [set])
+//   threads = 1
+//   [env.SafetyHalfCheetahVelocity-v1]   # per env (applied last)
+//   eval_every = 10000
+//
+// Every problem (malformed TOML, an unknown key, algorithm, env or setting, a value out of
+// its range, an empty grid) is a CampaignError naming the file, line and reason.
+#pragma once
+#include <cstdint>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace fdpi::suite {
+
+struct CampaignError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct TrialSpec {
+  std::string id;        // 12 hex digits of a hash of everything below (stable across versions)
+  std::string algo, env;
+  uint64_t seed = 0;
+  long steps = 0;
+  std::map<std::string, double> sets;  // --set overrides, sorted by key
+  std::string folder() const;          // <algo>-<env>-s<seed>-<id>
+  std::vector<std::string> run_args() const;  // the `fdpi run` arguments but --out
+};
+
+struct Campaign {
+  std::string name, purpose, estimate, file;
+  std::vector<std::string> algos, envs;
+  std::vector<uint64_t> seeds;
+  long steps = 0;
+  std::string normaliser = "ppo", normaliser_table;
+  std::map<std::string, double> set_all;
+  std::map<std::string, std::map<std::string, double>> set_algo, set_env;
+  std::vector<TrialSpec> trials;  // the expanded grid, algos outer, then envs, then seeds
+};
+
+// parse and expand; `text` is the file's content, `file` its name for messages
+Campaign parse_campaign(const std::string& text, const std::string& file);
+Campaign load_campaign(const std::string& path);
+
+// the stable id of a trial's identity (algo, env, seed, steps, sorted settings)
+std::string trial_id(const std::string& algo, const std::string& env, uint64_t seed, long steps,
+                     const std::map<std::string, double>& sets);
+
+// NAME (a shipped campaign in data/suites/) or a path to a .toml file
+std::string campaign_path(const std::string& name_or_file);
+// the shipped campaigns' folder: $FDPI_SUITES, else data/suites next to the binary's source
+std::string suites_dir();
+
+}  // namespace fdpi::suite

@@ -1,0 +1,368 @@
+// fdpi suite list | show NAME|FILE | run NAME|FILE [--out DIR] [--jobs N] [--rerun] [--retry-failed]
+//            | import DIR... [--store FILE]
+// A campaign's trials run as `fdpi run` child processes, side by side, each in its own run
+// folder under the campaign folder; results.db (SQLite) gathers every trial and row.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "rl/train/trial_settings.hpp"
+#include "suite/args.hpp"
+#include "suite/campaign/campaign.hpp"
+#include "suite/campaign/store.hpp"
+#include "suite/commands/commands.hpp"
+#include "suite/run_folder.hpp"
+#include "suite/version.hpp"
+
+extern char** environ;
+
+namespace fdpi::suite {
+namespace fs = std::filesystem;
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void on_suite_signal(int sig) { g_stop = sig; }
+
+// measured env samples per second of one trial on one core (this machine, README's
+// benchmarks), for the core-hour estimate; families without a number use the off-policy one
+double samples_per_second(const std::string& algo, const std::string& env) {
+  const bool loco = env.find("Velocity") != std::string::npos;
+  if (algo == "sac-fdpi" || algo == "sac-fdpi-paper") return 2 * 47.0;  // one update per 2 samples
+  if (algo == "sac-fpi") return 2 * 60.0;
+  if (algo == "sac" || algo == "dsac-t-pen") return 2 * (loco ? 160.0 : 180.0);
+  if (algo == "sac-lag") return 2 * 110.0;
+  if (algo == "fcsrl") return 2780.0;
+  return loco ? 6000.0 : 11000.0;  // the on-policy family, rollout + update
+}
+
+std::string hms(double s) {
+  char b[32];
+  if (s < 60) std::snprintf(b, sizeof b, "%.0f s", s);
+  else if (s < 3600) std::snprintf(b, sizeof b, "%.1f min", s / 60);
+  else std::snprintf(b, sizeof b, "%.1f h", s / 3600);
+  return b;
+}
+
+int trial_threads(const TrialSpec& t) {
+  const auto it = t.sets.find("threads");
+  if (it != t.sets.end()) return std::max(1, int(it->second));
+  const rl::Settings s = rl::trial_settings(t.algo);
+  return s.has("threads") ? std::max(1, s.integer("threads")) : 1;
+}
+
+// what a trial's folder says: missing, finished (by this commit or another), interrupted,
+// failed, running (locked by a live process)
+std::string trial_state(const fs::path& dir, std::string& commit, std::string& reason) {
+  if (!fs::exists(dir / "config.json")) return "missing";
+  commit = read_json(dir / "config.json").value("commit", std::string("unknown"));
+  if (!fs::exists(dir / "status.json")) return "interrupted";
+  const nlohmann::json st = read_json(dir / "status.json");
+  const std::string s = st.value("status", "");
+  reason = st.value("message", "");
+  if (s == "finished") return "finished";
+  if (s == "failed") return "failed";
+  // running or interrupted: is the lock held?
+  const int fd = ::open((dir / ".lock").c_str(), O_RDONLY);
+  if (fd >= 0) {
+    const bool locked = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
+    if (!locked) ::flock(fd, LOCK_UN);
+    ::close(fd);
+    if (locked) return "running";
+  }
+  return "interrupted";
+}
+
+void import_folder(Store& store, const fs::path& dir, const std::string& id, const std::string& campaign) {
+  TrialRecord t = read_trial_folder(dir);
+  t.id = id;
+  t.campaign = campaign;
+  store.put_trial(t);
+  if (fs::exists(dir / "progress.csv")) store.put_rows(id, read_progress(dir / "progress.csv"));
+}
+
+int list() {
+  const std::string dir = suites_dir();
+  if (!fs::exists(dir)) throw UsageError("fdpi suite list: no campaign folder " + dir);
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".toml") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) {
+    const Campaign c = load_campaign(f.string());
+    std::printf("%-14s %5zu trials  %-28s %s\n", f.stem().c_str(), c.trials.size(), c.estimate.c_str(),
+                c.purpose.c_str());
+  }
+  return 0;
+}
+
+int show(const std::string& name) {
+  const Campaign c = load_campaign(campaign_path(name));
+  std::printf("campaign %s (%s): %s\n", c.name.c_str(), c.file.c_str(), c.purpose.c_str());
+  std::printf("%zu algorithms x %zu envs x %zu seeds x %ld env steps = %zu trials; normaliser %s\n", c.algos.size(),
+              c.envs.size(), c.seeds.size(), c.steps, c.trials.size(),
+              c.normaliser.empty() ? c.normaliser_table.c_str() : c.normaliser.c_str());
+  double core_s = 0;
+  std::printf("%-14s %-12s %-32s %5s %10s  %s\n", "id", "algo", "env", "seed", "core time", "settings");
+  for (const TrialSpec& t : c.trials) {
+    const double s = double(t.steps) / samples_per_second(t.algo, t.env) * trial_threads(t);
+    core_s += s;
+    std::string sets;
+    for (const auto& [k, v] : t.sets) {
+      char b[64];
+      std::snprintf(b, sizeof b, "%s%s=%g", sets.empty() ? "" : " ", k.c_str(), v);
+      sets += b;
+    }
+    std::printf("%-14s %-12s %-32s %5llu %10s  %s\n", t.id.c_str(), t.algo.c_str(), t.env.c_str(),
+                (unsigned long long)t.seed, hms(s).c_str(), sets.c_str());
+  }
+  std::printf("estimate: %.2f core-hours (from this machine's measured throughput per algorithm; %s)\n", core_s / 3600,
+              c.estimate.c_str());
+  return 0;
+}
+
+struct Running {
+  pid_t pid;
+  size_t index;
+  std::chrono::steady_clock::time_point start;
+};
+
+int run(const std::vector<std::string>& argv) {
+  if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi suite run: name a campaign (NAME or FILE.toml)");
+  const Campaign c = load_campaign(campaign_path(argv[0]));
+  const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"out", "jobs"}, {"rerun", "retry-failed"},
+                  "fdpi suite run");
+  const fs::path out = args.str("out", "runs/suite-" + c.name);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) throw UsageError("fdpi suite run: cannot create " + out.string() + ": " + ec.message());
+  // one campaign per folder at a time
+  const int lock = ::open((out / ".suite.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  if (lock < 0 || ::flock(lock, LOCK_EX | LOCK_NB) != 0)
+    throw UsageError("fdpi suite run: another campaign is running in " + out.string());
+  {
+    std::ifstream src(c.file);
+    std::ofstream dst(out / "campaign.toml");
+    dst << src.rdbuf();
+  }
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  int max_threads = 1;
+  for (const auto& t : c.trials) max_threads = std::max(max_threads, trial_threads(t));
+  const int jobs = int(args.integer("jobs", std::max(1, int(cores) / max_threads), 1, 256));
+  const bool rerun = args.has("rerun"), retry = args.has("retry-failed");
+  Store store(out / "results.db");
+
+  // decide each trial's fate
+  std::vector<size_t> todo;
+  std::vector<bool> resume(c.trials.size(), false);
+  int skipped = 0, other_version = 0, failed_before = 0;
+  for (size_t i = 0; i < c.trials.size(); ++i) {
+    const TrialSpec& t = c.trials[i];
+    const fs::path dir = out / t.folder();
+    std::string commit_of, reason;
+    const std::string st = trial_state(dir, commit_of, reason);
+    if (st == "finished") {
+      if (commit_of != commit()) ++other_version;
+      if (rerun && commit_of != commit()) {
+        fs::remove_all(dir);
+        todo.push_back(i);
+      } else {
+        ++skipped;
+        import_folder(store, dir, t.id, c.name);
+      }
+    } else if (st == "failed") {
+      if (retry) {
+        fs::remove_all(dir);
+        todo.push_back(i);
+      } else {
+        ++failed_before;
+        import_folder(store, dir, t.id, c.name);
+        std::printf("failed earlier (not rerun; --retry-failed reruns): %s: %s\n", t.folder().c_str(), reason.c_str());
+      }
+    } else if (st == "running") {
+      throw UsageError("fdpi suite run: " + dir.string() + " is being run by another process");
+    } else {
+      resume[i] = st == "interrupted";
+      todo.push_back(i);
+    }
+  }
+  std::printf("campaign %s: %zu trials; %d finished already%s, %zu to run (%d resumed from their checkpoints), %d jobs\n",
+              c.name.c_str(), c.trials.size(), skipped,
+              other_version ? (" (" + std::to_string(other_version) + " by another version)").c_str() : "", todo.size(),
+              int(std::count(resume.begin(), resume.end(), true)), jobs);
+  std::fflush(stdout);
+
+  const bool tty = isatty(fileno(stdout));
+  {  // no SA_RESTART: a signal must interrupt waitpid so that it can be forwarded
+    struct sigaction sa = {};
+    sa.sa_handler = on_suite_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0;
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+  }
+  const std::string self = fs::read_symlink("/proc/self/exe").string();
+  std::vector<Running> running;
+  size_t next = 0, done = 0;
+  int failures = 0;
+  double est_total = 0, est_done = 0;
+  for (size_t i : todo) est_total += double(c.trials[i].steps) / samples_per_second(c.trials[i].algo, c.trials[i].env);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto spawn = [&](size_t i) {
+    const TrialSpec& t = c.trials[i];
+    const fs::path dir = out / t.folder();
+    std::vector<std::string> a = {self};
+    if (resume[i]) {
+      a.insert(a.end(), {"run", "--resume", dir.string()});
+    } else {
+      const auto ra = t.run_args();
+      a.insert(a.end(), ra.begin(), ra.end());
+      a.insert(a.end(), {"--out", dir.string()});
+    }
+    std::vector<char*> cargs;
+    for (auto& s : a) cargs.push_back(s.data());
+    cargs.push_back(nullptr);
+    fs::create_directories(dir);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    const std::string log = (dir / "log.txt").string();
+    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    pid_t pid = 0;
+    const int rc = posix_spawn(&pid, self.c_str(), &fa, nullptr, cargs.data(), environ);
+    posix_spawn_file_actions_destroy(&fa);
+    if (rc != 0) throw std::runtime_error("cannot start a trial: " + std::string(std::strerror(rc)));
+    running.push_back({pid, i, std::chrono::steady_clock::now()});
+    if (!tty) {
+      std::printf("start  %s%s\n", t.folder().c_str(), resume[i] ? " (resume)" : "");
+      std::fflush(stdout);
+    }
+  };
+  auto bar = [&]() {
+    if (!tty) return;
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double frac = est_total > 0 ? est_done / est_total : 0;
+    const double eta = frac > 0 ? secs * (1 - frac) / frac : 0;
+    const int w = 30, filled = int(frac * w);
+    std::string names;
+    for (const Running& r : running) names += " " + c.trials[r.index].algo + "/" + c.trials[r.index].env.substr(6, 12);
+    std::printf("\r\033[K[%.*s%*s] %zu/%zu  ETA %s  running:%s", filled, "##############################", w - filled, "",
+                done, todo.size(), eta > 0 ? hms(eta).c_str() : "-", names.c_str());
+    std::fflush(stdout);
+  };
+  while ((next < todo.size() || !running.empty())) {
+    while (!g_stop && next < todo.size() && int(running.size()) < jobs) spawn(todo[next++]);
+    bar();
+    int status = 0;
+    const pid_t pid = ::waitpid(-1, &status, 0);
+    if (pid < 0) {
+      if (errno == EINTR) {
+        if (g_stop)
+          for (const Running& r : running) ::kill(r.pid, SIGTERM);  // they checkpoint and exit 143
+        continue;
+      }
+      break;
+    }
+    const auto it = std::find_if(running.begin(), running.end(), [&](const Running& r) { return r.pid == pid; });
+    if (it == running.end()) continue;
+    const TrialSpec& t = c.trials[it->index];
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - it->start).count();
+    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    const fs::path dir = out / t.folder();
+    try {
+      import_folder(store, dir, t.id, c.name);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "warning: %s: %s\n", dir.c_str(), e.what());
+    }
+    ++done;
+    est_done += double(t.steps) / samples_per_second(t.algo, t.env);
+    if (tty) std::printf("\r\033[K");
+    if (code == 0) {
+      std::printf("done   %s (%s)\n", t.folder().c_str(), hms(secs).c_str());
+    } else if (code == 130 || code == 143) {
+      std::printf("interrupted %s (checkpoint written; the next suite run resumes it)\n", t.folder().c_str());
+    } else {
+      ++failures;
+      std::string commit_of, reason;
+      trial_state(dir, commit_of, reason);
+      std::printf("FAILED %s (exit %d): %s (log: %s)\n", t.folder().c_str(), code, reason.c_str(),
+                  (dir / "log.txt").c_str());
+    }
+    std::fflush(stdout);
+    running.erase(it);
+  }
+  ::close(lock);
+  if (g_stop) {
+    std::printf("campaign interrupted; `fdpi suite run %s --out %s` continues it\n", argv[0].c_str(), out.c_str());
+    return 128 + int(g_stop);
+  }
+  std::printf("campaign %s: %zu run, %d failed (%d failed earlier); results in %s\n", c.name.c_str(), done, failures,
+              failed_before, (out / "results.db").c_str());
+  return 0;
+}
+
+int import(const std::vector<std::string>& argv) {
+  std::vector<std::string> dirs;
+  std::string store_path;
+  for (size_t i = 0; i < argv.size(); ++i) {
+    if (argv[i] == "--store") {
+      if (i + 1 >= argv.size()) throw UsageError("fdpi suite import: --store needs a file");
+      store_path = argv[++i];
+    } else if (argv[i].rfind("--", 0) == 0) {
+      throw UsageError("fdpi suite import: unknown option '" + argv[i] + "' (options: --store FILE)");
+    } else {
+      dirs.push_back(argv[i]);
+    }
+  }
+  if (dirs.empty() || store_path.empty()) throw UsageError("fdpi suite import: usage: fdpi suite import DIR... --store FILE");
+  Store store(store_path);
+  int n = 0;
+  for (const auto& d : dirs) {
+    const RunInfo r = read_run(d);
+    // the id of an imported folder: its identity as the campaign grid would compute it
+    std::map<std::string, double> sets;
+    const rl::Settings def = rl::trial_settings(r.algo);
+    for (const auto& [k, v] : r.settings.values())
+      if (def.has(k) && def[k] != v && k != "steps") sets[k] = v;
+    const std::string id = trial_id(r.algo, r.env, r.seed, long(r.settings["steps"]), sets);
+    import_folder(store, d, id, "imported");
+    ++n;
+  }
+  std::printf("imported %d run folders into %s\n", n, store_path.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int cmd_suite(const std::vector<std::string>& argv) {
+  const std::string usage = "fdpi suite list | show NAME | run NAME [--out DIR] [--jobs N] | import DIR... --store FILE";
+  if (argv.empty()) throw UsageError("fdpi suite: " + usage);
+  const std::vector<std::string> rest(argv.begin() + 1, argv.end());
+  try {
+    if (argv[0] == "list") return list();
+    if (argv[0] == "show") {
+      if (rest.size() != 1) throw UsageError("fdpi suite show: name one campaign");
+      return show(rest[0]);
+    }
+    if (argv[0] == "run") return run(rest);
+    if (argv[0] == "import") return import(rest);
+  } catch (const CampaignError& e) {
+    throw UsageError(e.what());
+  }
+  throw UsageError("fdpi suite: unknown subcommand '" + argv[0] + "' (" + usage + ")");
+}
+
+}  // namespace fdpi::suite
