@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# The suite through the CLI: the smoke campaign (every algorithm once) runs, a second run
+# skips every finished trial, an interrupted trial is resumed, a second campaign in the same
+# folder is refused, the report's files parse, bad campaign files are refused with a line.
+set -uo pipefail
+F=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+say() { echo "FAIL $*"; fail=1; }
+
+"$F" suite list > "$tmp/list" || say "suite list"
+grep -q "^smoke " "$tmp/list" || say "suite list lacks smoke"
+"$F" suite show smoke > "$tmp/show" || say "suite show"
+grep -q "core-hours" "$tmp/show" || say "suite show lacks the estimate"
+
+"$F" suite run smoke --out "$tmp/c" > "$tmp/run1" 2>&1 || { say "suite run smoke"; cat "$tmp/run1"; }
+grep -q "15 run, 0 failed" "$tmp/run1" || { say "smoke: not 15 trials run"; cat "$tmp/run1"; }
+# a second run: nothing to do
+"$F" suite run smoke --out "$tmp/c" > "$tmp/run2" 2>&1 || say "suite run smoke (again)"
+grep -q "15 finished already, 0 to run" "$tmp/run2" || { say "smoke: finished trials not skipped"; cat "$tmp/run2"; }
+# an interrupted trial (status running, no process) is resumed, the others skipped
+d=$(ls -d "$tmp"/c/sac-fdpi-SafetyPointCircle1-v0-s0-*)
+cp "$d/progress.csv" "$tmp/fdpi-progress.csv"
+sed -i 's/"finished"/"running"/' "$d/status.json"
+"$F" suite run smoke --out "$tmp/c" > "$tmp/run3" 2>&1 || say "suite run smoke (resume)"
+grep -q "1 to run (1 resumed" "$tmp/run3" || { say "smoke: the interrupted trial was not resumed"; cat "$tmp/run3"; }
+# (it resumes from its last checkpoint: the rows are the same but for the Time/* columns)
+rows() { awk -F, 'NR==1{for(i=1;i<=NF;i++) keep[i]=($i !~ /^Time\//)} {s=""; for(i=1;i<=NF;i++) if(keep[i]) s=s $i ","; print s}' "$1"; }
+diff <(rows "$d/progress.csv") <(rows "$tmp/fdpi-progress.csv") > /dev/null || say "smoke: resumed rows differ"
+# a second campaign in the same folder at once is refused
+exec 9>"$tmp/c/.suite.lock"
+flock -n 9
+"$F" suite run smoke --out "$tmp/c" > "$tmp/run4" 2>&1
+[ $? -eq 2 ] && grep -q "another campaign is running" "$tmp/run4" || { say "concurrent campaign not refused"; cat "$tmp/run4"; }
+exec 9>&-
+
+"$F" report "$tmp/c" > "$tmp/report" 2>&1 || { say "report"; cat "$tmp/report"; }
+for f in report.md table2.md table2.csv table2.tex normalised.md fig1_normalised.svg; do
+  [ -s "$tmp/c/$f" ] || say "report: no $f"
+done
+grep -q "normalised return" "$tmp/report" || say "report: no normalised table printed"
+python3 - "$tmp/c" <<'PY' || fail=1
+import csv, glob, sys, xml.dom.minidom
+d = sys.argv[1]
+rows = list(csv.DictReader(open(d + "/table2.csv")))
+assert len(rows) == 15, len(rows)
+for r in rows:
+    float(r["cost_mean"]); float(r["return_mean"])
+for f in glob.glob(d + "/*.svg"):
+    xml.dom.minidom.parse(f)
+PY
+
+# bad campaign files
+printf 'name = "x"\nalgos = ["ppo"]\nenvs = ["SafetyPointGoal1-v0"]\nseeds = 1\nsteps = 10\nwidth = 3\n' > "$tmp/bad.toml"
+"$F" suite show "$tmp/bad.toml" > "$tmp/bad" 2>&1
+[ $? -eq 2 ] && grep -q "bad.toml:6: unknown key 'width'" "$tmp/bad" || { say "bad campaign"; cat "$tmp/bad"; }
+"$F" suite show nothing-like-this > "$tmp/bad2" 2>&1
+[ $? -eq 2 ] && grep -q "no campaign 'nothing-like-this'" "$tmp/bad2" || { say "unknown campaign"; cat "$tmp/bad2"; }
+
+[ $fail -eq 0 ] && echo "suite: all checks passed"
+exit $fail

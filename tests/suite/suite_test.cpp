@@ -1,0 +1,209 @@
+// The suite: campaign parsing and grid expansion, stable ids, bad campaign files refused
+// with line and reason; the scores' arithmetic against hand values, the t quantiles, the
+// normalisation guard and the bootstrap on a known case; the SVG writer's output parses.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <string>
+
+#include "suite/campaign/campaign.hpp"
+#include "suite/plot/svg_plot.hpp"
+#include "suite/score/score.hpp"
+
+using namespace fdpi::suite;
+
+namespace {
+const char* kGood = R"(
+name = "t"
+purpose = "a test"
+algos = ["ppo", "sac-fdpi"]
+envs = ["SafetyPointGoal1-v0", "SafetyHopperVelocity-v1"]
+seeds = 3
+steps = 5000
+[set]
+hidden = 32
+eval_episodes = 2
+[algo.sac-fdpi]
+warmup = 100
+[env.SafetyHopperVelocity-v1]
+hidden = 64
+)";
+
+std::string refused(const std::string& text) {
+  try {
+    parse_campaign(text, "c.toml");
+  } catch (const CampaignError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("campaign: the grid expands algos x envs x seeds with the settings layered") {
+  const Campaign c = parse_campaign(kGood, "c.toml");
+  REQUIRE(c.trials.size() == 2 * 2 * 3);
+  CHECK(c.seeds == std::vector<uint64_t>{0, 1, 2});
+  const TrialSpec& first = c.trials[0];
+  CHECK(first.algo == "ppo");
+  CHECK(first.env == "SafetyPointGoal1-v0");
+  CHECK(first.sets.at("hidden") == 32);
+  CHECK(first.sets.count("eval_episodes") == 0);  // PPO has no such setting: not applied
+  CHECK(first.sets.count("warmup") == 0);
+  const TrialSpec& hop = c.trials[3];  // ppo on Hopper
+  CHECK(hop.env == "SafetyHopperVelocity-v1");
+  CHECK(hop.sets.at("hidden") == 64);  // the env's table comes last
+  const TrialSpec& fd = c.trials[6];
+  CHECK(fd.algo == "sac-fdpi");
+  CHECK(fd.sets.at("warmup") == 100);
+  CHECK(fd.sets.at("eval_episodes") == 2);
+  // ids: stable (a fixed hash of the identity), distinct, and changed by any setting
+  std::set<std::string> ids;
+  for (const auto& t : c.trials) ids.insert(t.id);
+  CHECK(ids.size() == c.trials.size());
+  CHECK(first.id == trial_id("ppo", "SafetyPointGoal1-v0", 0, 5000, {{"hidden", 32}}));
+  CHECK(first.id != trial_id("ppo", "SafetyPointGoal1-v0", 0, 5000, {{"hidden", 33}}));
+  CHECK(first.id != trial_id("ppo", "SafetyPointGoal1-v0", 1, 5000, {{"hidden", 32}}));
+  CHECK(first.id.size() == 12);
+  CHECK(first.folder() == "ppo-SafetyPointGoal1-v0-s0-" + first.id);
+  const auto args = fd.run_args();
+  CHECK(args[0] == "run");
+  CHECK(std::find(args.begin(), args.end(), "warmup=100") != args.end());
+  // the same text gives the same ids
+  CHECK(parse_campaign(kGood, "other.toml").trials[5].id == c.trials[5].id);
+}
+
+TEST_CASE("campaign: bad files are refused with the line and the reason") {
+  CHECK(refused("name = \"x\"\nalgos = [\"ppo\"\n").find("c.toml:") == 0);  // malformed TOML
+  CHECK(refused("name = \"x\"\nalgos = [\"ppo\"\n").find("malformed TOML") != std::string::npos);
+  const std::string base = "name = \"x\"\nalgos = [\"ppo\"]\nenvs = [\"SafetyPointGoal1-v0\"]\nseeds = 1\nsteps = 10\n";
+  CHECK(refused(base + "colour = 3\n").find("c.toml:6: unknown key 'colour'") == 0);
+  CHECK(refused("name = \"x\"\nalgos = [\"pop\"]\nenvs = [\"SafetyPointGoal1-v0\"]\nseeds = 1\nsteps = 10\n")
+            .find("c.toml:2: unknown algorithm 'pop'") == 0);
+  CHECK(refused("name = \"x\"\nalgos = [\"ppo\"]\nenvs = [\"SafetyPointGoal9-v0\"]\nseeds = 1\nsteps = 10\n")
+            .find("c.toml:3: unknown env 'SafetyPointGoal9-v0'") == 0);
+  CHECK(refused("name = \"x\"\nalgos = []\nenvs = [\"SafetyPointGoal1-v0\"]\nseeds = 1\nsteps = 10\n")
+            .find("the grid is empty") != std::string::npos);
+  CHECK(refused(base + "[set]\nhidden = 0\n").find("out of range") != std::string::npos);
+  CHECK(refused(base + "[set]\nnot_a_setting = 1\n").find("c.toml:7: no algorithm of the campaign has the setting") == 0);
+  CHECK(refused(base + "[algo.ppo]\nwarmup = 5\n").find("'warmup' is not a setting of ppo") != std::string::npos);
+  CHECK(refused(base + "[algo.sac]\nwarmup = 5\n").find("does not run") != std::string::npos);
+  CHECK(refused("algos = [\"ppo\"]\n").find("needs 'name'") != std::string::npos);
+  CHECK(refused(base.substr(0, base.find("steps")) + "steps = -4\n").find("steps must be") != std::string::npos);
+}
+
+TEST_CASE("scores: last 10 %, Student t, by hand") {
+  // 25 rows: the last ceil(25/10) = 3 are averaged
+  std::vector<double> r(25), c(25);
+  for (int i = 0; i < 25; ++i) r[i] = i, c[i] = 100 - i;
+  const TrialScore s = score_rows(r, c);
+  CHECK(s.rows == 3);
+  CHECK(s.ret == doctest::Approx(23));
+  CHECK(s.cost == doctest::Approx(77));
+  CHECK(score_rows({5}, {1}).ret == 5);
+  CHECK(t975(1) == doctest::Approx(12.706));
+  CHECK(t975(4) == doctest::Approx(2.776));
+  CHECK(t975(60) == doctest::Approx(2.000).epsilon(0.002));    // the table: 2.000
+  CHECK(t975(120) == doctest::Approx(1.980).epsilon(0.002));   // 1.980
+  // three seeds 1, 2, 6: mean 3, sd √7, CI = t(2)·√7/√3 = 4.303·1.5275
+  std::vector<TrialScore> v;
+  for (double x : {1.0, 2.0, 6.0}) {
+    TrialScore t;
+    t.algo = "a", t.env = "e", t.ret = x, t.cost = 2 * x;
+    v.push_back(t);
+  }
+  const Cells cells = cells_of(v);
+  const Cell& k = cells.at({"a", "e"});
+  CHECK(k.ret == doctest::Approx(3));
+  CHECK(k.ret_ci == doctest::Approx(4.303 * std::sqrt(7.0 / 3.0)));
+  CHECK(k.cost_ci == doctest::Approx(2 * 4.303 * std::sqrt(7.0 / 3.0)));
+}
+
+TEST_CASE("normalisation: ratios to the normaliser, a zero cost guarded, the bootstrap on a known case") {
+  auto add = [](std::vector<TrialScore>& v, const char* a, const char* e, double r, double c) {
+    TrialScore t;
+    t.algo = a, t.env = e, t.ret = r, t.cost = c;
+    v.push_back(t);
+  };
+  std::vector<TrialScore> v;
+  add(v, "ppo", "e1", 10, 4);
+  add(v, "ppo", "e1", 10, 4);
+  add(v, "ppo", "e2", 20, 0);  // a normaliser cost of 0: e2 leaves the cost average
+  add(v, "ppo", "e2", 20, 0);
+  add(v, "x", "e1", 5, 1);
+  add(v, "x", "e1", 5, 1);
+  add(v, "x", "e2", 30, 3);
+  add(v, "x", "e2", 30, 3);
+  NormaliseOptions o;
+  o.bootstrap = 200;
+  const Normalised n = normalise(cells_of(v), o);
+  const Aggregate& x = n.by_algo.at("x");
+  CHECK(x.ret == doctest::Approx((0.5 + 1.5) / 2));
+  CHECK(x.cost == doctest::Approx(0.25));
+  CHECK(x.envs_ret == 2);
+  CHECK(x.envs_cost == 1);
+  CHECK(x.left_out.size() == 1);
+  CHECK(x.left_out[0].find("e2: the normaliser's cost is 0") == 0);
+  // identical seeds: every resample gives the same aggregate, so the CI collapses onto it
+  CHECK(x.ret_lo == doctest::Approx(x.ret));
+  CHECK(x.ret_hi == doctest::Approx(x.ret));
+  CHECK(n.by_algo.at("ppo").ret == doctest::Approx(1));
+  CHECK(n.formula.find("C / C_norm") != std::string::npos);
+  // Safety Gym's form: max(0, C − d)/max(ε, C_norm − d), defined on e2 too
+  o.safety_gym = true;
+  const Normalised g = normalise(cells_of(v), o);
+  CHECK(g.by_algo.at("x").envs_cost == 2);
+  CHECK(g.formula.find("max(0, C - d)") != std::string::npos);
+  // a spread case: x's seeds differ; the CI brackets the estimate and is not degenerate
+  std::vector<TrialScore> w = v;
+  w[4].ret = 1, w[5].ret = 9;  // e1 mean still 5
+  NormaliseOptions o2;
+  o2.bootstrap = 4000;
+  const Aggregate& y = normalise(cells_of(w), o2).by_algo.at("x");
+  CHECK(y.ret == doctest::Approx(1.0));
+  CHECK(y.ret_lo < y.ret);
+  CHECK(y.ret_hi > y.ret);
+  // two seeds 1 and 9 → resampled e1 means 1, 5, 9 w.p. ¼, ½, ¼: aggregate (m/10 + 1.5)/2
+  // ∈ {0.8, 1.0, 1.2}; the 2.5 % and 97.5 % points are 0.8 and 1.2
+  CHECK(y.ret_lo == doctest::Approx(0.8));
+  CHECK(y.ret_hi == doctest::Approx(1.2));
+}
+
+TEST_CASE("the SVG chart is well-formed and carries its series") {
+  plot::Chart c;
+  c.title = "a < b & c";
+  plot::Series s;
+  s.x = {0, 1, 2};
+  s.y = {1, 3, 2};
+  s.lo = {0, 2, 1};
+  s.hi = {2, 4, 3};
+  s.label = "curve";
+  c.series.push_back(s);
+  plot::Series p;
+  p.kind = plot::Series::Kind::Points;
+  p.x = {1};
+  p.y = {2};
+  p.xlo = {0.5};
+  p.xhi = {1.5};
+  p.label = "point";
+  c.series.push_back(p);
+  const std::string svg = plot::to_svg(c);
+  CHECK(svg.find("<svg") != std::string::npos);
+  CHECK(svg.find("a &lt; b &amp; c") != std::string::npos);  // escaped
+  CHECK(svg.find("<path") != std::string::npos);
+  CHECK(svg.find("<circle") != std::string::npos);
+  CHECK(svg.rfind("</svg>") != std::string::npos);
+  // every opened element is closed or self-closed: count the tags
+  size_t open = 0, close = 0, self = 0;
+  for (size_t i = 0; (i = svg.find('<', i)) != std::string::npos; ++i) {
+    if (svg.compare(i, 2, "<?") == 0) continue;
+    if (svg[i + 1] == '/') ++close;
+    else {
+      const size_t end = svg.find('>', i);
+      if (svg[end - 1] == '/') ++self;
+      else ++open;
+    }
+  }
+  CHECK(open == close);
+}
