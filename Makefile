@@ -4,7 +4,7 @@ ASAN_BUILD ?= build-asan
 JOBS       ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps build run test test-asan bench compare scripted-table clean
+.PHONY: all deps build run trial test test-asan bench compare scripted-table clean
 
 all: build
 
@@ -17,10 +17,16 @@ $(BUILD)/CMakeCache.txt:
 build: deps $(BUILD)/CMakeCache.txt
 	@cmake --build $(BUILD) -j $(JOBS)
 
-# The main job: until the suite lands, train SAC-FDPI on SafetyPointGoal1-v0 for a
-# short budget (a few minutes) and print where its run folder is.
-RUN_STEPS ?= 30000
+# The main job: the `quick` campaign (data/suites/quick.toml), then its report with the
+# PPO-normalised cost-return table. A second `make run` reuses the finished trials.
+RUN_DIR ?= runs/quick
 run: build
+	@$(BUILD)/fdpi suite run quick --out $(RUN_DIR)
+	@$(BUILD)/fdpi report $(RUN_DIR)
+
+# One SAC-FDPI trial on SafetyPointGoal1-v0 (the previous main job)
+RUN_STEPS ?= 30000
+trial: build
 	@$(BUILD)/fdpi run --algo sac-fdpi --env SafetyPointGoal1-v0 --steps $(RUN_STEPS) --seed 0 --set threads=2
 
 test: build

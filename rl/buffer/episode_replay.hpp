@@ -108,30 +108,24 @@ class EpisodeReplay final : public RecordRing {
   uint64_t written() const override { return written_; }
   size_t record_bytes() const override { return sizeof(float) * (2 * size_t(obs_) + act_ + 2) + 2; }
   void pack(size_t i, char* out) const override {
-    auto put = [&](const float* p, size_t n) {
-      std::memcpy(out, p, n * sizeof(float));
-      out += n * sizeof(float);
-    };
-    put(&x_[i * obs_], obs_);
-    put(&x2_[i * obs_], obs_);
-    put(&u_[i * act_], act_);
-    put(&r_[i], 1);
-    put(&c_[i], 1);
-    out[0] = char(term_[i]);
-    out[1] = char(trunc_[i]);
+    RecordWriter w{out};
+    w.put(&x_[i * obs_], obs_);
+    w.put(&x2_[i * obs_], obs_);
+    w.put(&u_[i * act_], act_);
+    w.put(&r_[i], 1);
+    w.put(&c_[i], 1);
+    w.put(&term_[i], 1);
+    w.put(&trunc_[i], 1);
   }
   void unpack(size_t i, const char* in) override {
-    auto get = [&](float* p, size_t n) {
-      std::memcpy(p, in, n * sizeof(float));
-      in += n * sizeof(float);
-    };
-    get(&x_[i * obs_], obs_);
-    get(&x2_[i * obs_], obs_);
-    get(&u_[i * act_], act_);
-    get(&r_[i], 1);
-    get(&c_[i], 1);
-    term_[i] = uint8_t(in[0]);
-    trunc_[i] = uint8_t(in[1]);
+    RecordReader r{in};
+    r.get(&x_[i * obs_], obs_);
+    r.get(&x2_[i * obs_], obs_);
+    r.get(&u_[i * act_], act_);
+    r.get(&r_[i], 1);
+    r.get(&c_[i], 1);
+    r.get(&term_[i], 1);
+    r.get(&trunc_[i], 1);
     old_cost_[i] = c_[i] > 0;
   }
 

@@ -5,6 +5,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 namespace fdpi::rl {
 
@@ -18,6 +19,24 @@ class RecordRing {
   // copy slot's record out of / into the ring (unpack restores the slot's derived state too)
   virtual void pack(size_t slot, char* out) const = 0;
   virtual void unpack(size_t slot, const char* in) = 0;
+};
+
+// writes / reads consecutive fields of one record
+struct RecordWriter {
+  char* p;
+  template <typename T>
+  void put(const T* v, size_t n) {
+    std::memcpy(p, v, n * sizeof(T));
+    p += n * sizeof(T);
+  }
+};
+struct RecordReader {
+  const char* p;
+  template <typename T>
+  void get(T* v, size_t n) {
+    std::memcpy(v, p, n * sizeof(T));
+    p += n * sizeof(T);
+  }
 };
 
 }  // namespace fdpi::rl

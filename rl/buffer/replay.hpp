@@ -75,26 +75,20 @@ class ReplayBuffer final : public RecordRing {
   uint64_t written() const override { return written_; }
   size_t record_bytes() const override { return sizeof(float) * (2 * size_t(obs_) + act_ + 5) + 1; }
   void pack(size_t i, char* out) const override {
-    auto put = [&](const float* p, size_t n) {
-      std::memcpy(out, p, n * sizeof(float));
-      out += n * sizeof(float);
-    };
-    put(&x_[i * obs_], obs_);
-    put(&x2_[i * obs_], obs_);
-    put(&u_[i * act_], act_);
-    for (const std::vector<float>* v : {&r_, &c_, &d_, &lp_, &ld_}) put(&(*v)[i], 1);
-    *out = char(dual_[i]);
+    RecordWriter w{out};
+    w.put(&x_[i * obs_], obs_);
+    w.put(&x2_[i * obs_], obs_);
+    w.put(&u_[i * act_], act_);
+    for (const std::vector<float>* v : {&r_, &c_, &d_, &lp_, &ld_}) w.put(&(*v)[i], 1);
+    w.put(&dual_[i], 1);
   }
   void unpack(size_t i, const char* in) override {
-    auto get = [&](float* p, size_t n) {
-      std::memcpy(p, in, n * sizeof(float));
-      in += n * sizeof(float);
-    };
-    get(&x_[i * obs_], obs_);
-    get(&x2_[i * obs_], obs_);
-    get(&u_[i * act_], act_);
-    for (std::vector<float>* v : {&r_, &c_, &d_, &lp_, &ld_}) get(&(*v)[i], 1);
-    dual_[i] = uint8_t(*in);
+    RecordReader r{in};
+    r.get(&x_[i * obs_], obs_);
+    r.get(&x2_[i * obs_], obs_);
+    r.get(&u_[i * act_], act_);
+    for (std::vector<float>* v : {&r_, &c_, &d_, &lp_, &ld_}) r.get(&(*v)[i], 1);
+    r.get(&dual_[i], 1);
     old_cost_[i] = c_[i] > 0 ? 1 : 0;
   }
   // share of stored transitions with c > 0 (the paper's Figure 3 quantity)

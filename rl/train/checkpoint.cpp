@@ -89,8 +89,8 @@ std::optional<std::string> parse_checkpoint(const std::string& file, std::string
 
 }  // namespace
 
-void write_file_atomic(const fs::path& path, const std::string& bytes) {
-  const fs::path tmp = path.string() + ".tmp";
+// bytes into a new file at tmp, fsync'ed; removed again on failure
+void write_synced(const fs::path& tmp, const std::string& bytes) {
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) io_error("cannot create", tmp);
   try {
@@ -102,6 +102,11 @@ void write_file_atomic(const fs::path& path, const std::string& bytes) {
     throw;
   }
   ::close(fd);
+}
+
+void write_file_atomic(const fs::path& path, const std::string& bytes) {
+  const fs::path tmp = path.string() + ".tmp";
+  write_synced(tmp, bytes);
   if (::rename(tmp.c_str(), path.c_str()) != 0) io_error("cannot rename onto", path);
   fsync_dir(path.parent_path().empty() ? fs::path(".") : path.parent_path());
 }
@@ -229,19 +234,7 @@ void TrialStore::save(RecordRing* ring, const std::function<void(sim::StateIO&)>
 
   // the new checkpoint is whole on disk before the current one moves aside
   const fs::path cur = dir_ / "checkpoint.bin", prev = dir_ / "checkpoint.prev.bin", tmp = dir_ / "checkpoint.tmp";
-  {
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0) io_error("cannot create", tmp);
-    try {
-      write_all(fd, file.data(), file.size(), tmp);
-      if (::fsync(fd) != 0) io_error("cannot sync", tmp);
-    } catch (...) {
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      throw;
-    }
-    ::close(fd);
-  }
+  write_synced(tmp, file);
   if (fs::exists(cur)) {
     if (::rename(cur.c_str(), prev.c_str()) != 0) io_error("cannot rename", cur);
     prev_gen_ = cur_gen_;

@@ -230,14 +230,20 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
       apply(sets, k.set_all, false, root.get("set"));
       if (k.set_algo.count(algo)) apply(sets, k.set_algo[algo], true, root.get("algo"));
       if (k.set_env.count(env)) apply(sets, k.set_env[env], false, root.get("env"));
+      // a per-algorithm or per-env `steps` replaces the campaign's budget for those trials
+      long steps = k.steps;
+      if (const auto it = sets.find("steps"); it != sets.end()) {
+        steps = long(it->second);
+        sets.erase(it);
+      }
       for (uint64_t seed : k.seeds) {
         TrialSpec t;
         t.algo = algo;
         t.env = env;
         t.seed = seed;
-        t.steps = k.steps;
+        t.steps = steps;
         t.sets = sets;
-        t.id = trial_id(algo, env, seed, k.steps, sets);
+        t.id = trial_id(algo, env, seed, steps, sets);
         k.trials.push_back(std::move(t));
       }
     }

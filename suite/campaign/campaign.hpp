@@ -12,8 +12,8 @@
 //                                # or normaliser_table = "FILE.csv" (env, return, cost)
 //   [set]                        # every trial, where the algorithm has the setting
 //   eval_episodes = 5
-//   [algo.sac-fdpi]              # per algorithm (applied after [set])
-//   threads = 1
+//   [algo.sac-fdpi]              # per algorithm (applied after [set]); `steps` here
+//   threads = 1                  # replaces the campaign's budget for the algorithm
 //   [env.SafetyHalfCheetahVelocity-v1]   # per env (applied last)
 //   eval_every = 10000
 //

@@ -125,11 +125,12 @@ int cmd_report(const std::vector<std::string>& argv) {
   tex << " \\\\\n";
   for (size_t i = 0; i < envs.size(); ++i) tex << " & Cost & Return";
   tex << " \\\\\n\\hline\n";
-  std::map<std::string, std::string> best;  // env → algo of the lowest mean cost
+  std::map<std::string, double> best;  // env → the lowest mean cost (ties all marked)
   for (const auto& e : envs) {
     double lo = INFINITY;
     for (const auto& a : algos)
-      if (cells.count({a, e}) && a != o.normaliser && cells.at({a, e}).cost < lo) lo = cells.at({a, e}).cost, best[e] = a;
+      if (cells.count({a, e}) && a != o.normaliser) lo = std::min(lo, cells.at({a, e}).cost);
+    best[e] = lo;
   }
   for (const auto& a : algos) {
     md << "| " << a << " |";
@@ -142,7 +143,7 @@ int cmd_report(const std::vector<std::string>& argv) {
         continue;
       }
       const Cell& c = it->second;
-      const bool b = best[e] == a;
+      const bool b = a != o.normaliser && c.cost == best[e];
       md << " " << (b ? "**" : "") << fmt(c.cost, c.cost_ci) << (b ? "**" : "") << " | " << fmt(c.ret, c.ret_ci) << " |";
       tex << " & " << (b ? "\\textbf{" : "") << fmt(c.cost, c.cost_ci) << (b ? "}" : "") << " & " << fmt(c.ret, c.ret_ci);
       char line[256];
@@ -155,7 +156,8 @@ int cmd_report(const std::vector<std::string>& argv) {
   }
   tex << "\\hline\n\\end{tabular}\n";
   md << "\nMean ± 95 % CI (Student t) over seeds of each trial's mean over its last 10 % of evaluations; "
-        "cost = violating steps per episode. Bold: the lowest mean cost of each env (the normaliser excluded).\n";
+        "cost = violating steps per episode. Bold: the lowest mean cost of each env (ties all bold; the normaliser "
+        "excluded).\n";
 
   // normalised aggregate
   std::ofstream nm(dir / "normalised.md");
