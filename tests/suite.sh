@@ -40,6 +40,9 @@ for f in report.md table2.md table2.csv table2.tex normalised.md fig1_normalised
   [ -s "$tmp/c/$f" ] || say "report: no $f"
 done
 grep -q "normalised return" "$tmp/report" || say "report: no normalised table printed"
+for sec in "## Normalised scores" "## Cost and return per env" "## Figures" "## Provenance"; do
+  grep -q "$sec" "$tmp/c/report.md" || say "report.md lacks $sec"
+done
 python3 - "$tmp/c" <<'PY' || fail=1
 import csv, glob, sys, xml.dom.minidom
 d = sys.argv[1]

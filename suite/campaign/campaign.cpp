@@ -1,5 +1,6 @@
 #include "suite/campaign/campaign.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -108,7 +109,7 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
   k.file = file;
   static const std::set<std::string> known = {"name",  "purpose", "estimate", "algos",      "envs",
                                               "seeds", "steps",   "normaliser", "normaliser_table", "set",
-                                              "algo",  "env"};
+                                              "algo",  "env",   "sweep"};
   for (const auto& [key, node] : root) {
     const std::string ks(key.str());
     if (!known.count(ks)) {
@@ -153,6 +154,17 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
     if (!root.get("normaliser")) k.normaliser.clear();
   }
   if (root.get("set")) k.set_all = settings_table(c, *root.get("set"), "set");
+  if (const toml::node* sw = root.get("sweep")) {
+    const toml::table* t = sw->as_table();
+    if (!t) c.fail(sw, "'sweep' must be a table of setting = [values]");
+    for (const auto& [key, node] : *t) {
+      const toml::array* a = node.as_array();
+      if (!a || a->empty()) c.fail(&node, "sweep." + std::string(key.str()) + " must be a non-empty array of numbers");
+      std::vector<double> vals;
+      for (const toml::node& e : *a) vals.push_back(num_of(c, e, "sweep." + std::string(key.str())));
+      k.sweep.emplace_back(std::string(key.str()), vals);
+    }
+  }
 
   // algorithms and envs exist
   std::set<std::string> algo_ids;
@@ -207,6 +219,35 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
     for (const auto& a : k.algos) any = any || rl::trial_settings(a).has(key);
     if (!any) c.fail(line_of("set", key), "no algorithm of the campaign has the setting '" + key + "'");
   }
+  for (const auto& [key, vals] : k.sweep) {
+    bool any = false;
+    for (const auto& a : k.algos) any = any || rl::trial_settings(a).has(key);
+    if (!any) c.fail(root.get("sweep"), "no algorithm of the campaign has the swept setting '" + key + "'");
+    for (const auto& a : k.algos) {
+      const rl::Settings base = rl::trial_settings(a);
+      if (!base.has(key)) continue;  // swept where the algorithm has the setting
+      for (double v : vals) {
+        rl::Settings probe = base;
+        try {
+          probe.set_value(key, v, a);
+        } catch (const rl::UnknownSetting& e) {
+          c.fail(root.get("sweep"), e.what());
+        }
+      }
+    }
+  }
+  // the sweep's combinations (one empty combination without a sweep)
+  std::vector<std::map<std::string, double>> combos(1);
+  for (const auto& [key, vals] : k.sweep) {
+    std::vector<std::map<std::string, double>> next;
+    for (const auto& base : combos)
+      for (double v : vals) {
+        auto m = base;
+        m[key] = v;
+        next.push_back(m);
+      }
+    combos = next;
+  }
   for (const auto& algo : k.algos) {
     const rl::Settings base = rl::trial_settings(algo);
     auto apply = [&](std::map<std::string, double>& into, const std::map<std::string, double>& from, bool strict,
@@ -236,7 +277,12 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
         steps = long(it->second);
         sets.erase(it);
       }
+      const std::map<std::string, double> fixed = sets;
+      for (const auto& combo : combos)
       for (uint64_t seed : k.seeds) {
+        sets = fixed;
+        for (const auto& [key, v] : combo)
+          if (base.has(key)) sets[key] = v;
         TrialSpec t;
         t.algo = algo;
         t.env = env;
@@ -244,7 +290,9 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
         t.steps = steps;
         t.sets = sets;
         t.id = trial_id(algo, env, seed, steps, sets);
-        k.trials.push_back(std::move(t));
+        // an algorithm without a swept setting runs once, not once per value
+        if (std::none_of(k.trials.begin(), k.trials.end(), [&](const TrialSpec& o) { return o.id == t.id; }))
+          k.trials.push_back(std::move(t));
       }
     }
   }

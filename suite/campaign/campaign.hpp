@@ -14,8 +14,10 @@
 //   eval_episodes = 5
 //   [algo.sac-fdpi]              # per algorithm (applied after [set]); `steps` here
 //   threads = 1                  # replaces the campaign's budget for the algorithm
-//   [env.SafetyHalfCheetahVelocity-v1]   # per env (applied last)
+//   [env.SafetyHalfCheetahVelocity-v1]   # per env (applied after [algo.ID])
 //   eval_every = 10000
+//   [sweep]                      # every combination of the listed values, × the grid
+//   epsilon = [0.05, 0.1, 0.2]
 //
 // Every problem (malformed TOML, an unknown key, algorithm, env or setting, a value out of
 // its range, an empty grid) is a CampaignError naming the file, line and reason.
@@ -50,6 +52,7 @@ struct Campaign {
   std::string normaliser = "ppo", normaliser_table;
   std::map<std::string, double> set_all;
   std::map<std::string, std::map<std::string, double>> set_algo, set_env;
+  std::vector<std::pair<std::string, std::vector<double>>> sweep;  // every combination × the grid
   std::vector<TrialSpec> trials;  // the expanded grid, algos outer, then envs, then seeds
 };
 

@@ -5,6 +5,7 @@
 // (normalised cost against return with CI bars), curves_<env>_{return,cost}.svg (mean and
 // 95 % CI band over seeds), violation_share.svg (the replay's share, where logged).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -113,7 +114,8 @@ int cmd_report(const std::vector<std::string>& argv) {
   if (have_norm) norm = normalise(cells, o);
 
   // table2: envs × algorithms
-  std::ofstream md(dir / "table2.md"), csv(dir / "table2.csv"), tex(dir / "table2.tex");
+  std::ostringstream md;
+  std::ofstream csv(dir / "table2.csv"), tex(dir / "table2.tex");
   csv << "env,algo,seeds,cost_mean,cost_ci95,return_mean,return_ci95\n";
   md << "| algorithm |";
   for (const auto& e : envs) md << " " << short_env(e) << " cost | " << short_env(e) << " return |";
@@ -158,6 +160,7 @@ int cmd_report(const std::vector<std::string>& argv) {
   md << "\nMean ± 95 % CI (Student t) over seeds of each trial's mean over its last 10 % of evaluations; "
         "cost = violating steps per episode. Bold: the lowest mean cost of each env (ties all bold; the normaliser "
         "excluded).\n";
+  std::ofstream(dir / "table2.md") << md.str();
 
   // normalised aggregate
   std::ofstream nm(dir / "normalised.md");
@@ -177,6 +180,7 @@ int cmd_report(const std::vector<std::string>& argv) {
     for (const auto& [a, g] : norm.by_algo)
       for (const auto& w : g.left_out) left.insert(w);
     for (const auto& w : left) ntable += "- left out: " + w + "\n";
+    for (const auto& w : norm.warnings) ntable += "- warning: " + w + "\n";
   } else {
     ntable = "No normalised scores: the normaliser " + o.normaliser + " has no finished trial here.\n";
   }
@@ -268,15 +272,53 @@ int cmd_report(const std::vector<std::string>& argv) {
     figs.push_back("violation_share.svg");
   }
 
+  // the paper's Table 2 beside ours (data/reference/paper_table2.csv)
+  std::string paper;
+  {
+    std::ifstream f(fs::path(FDPI_SOURCE_DIR) / "data" / "reference" / "paper_table2.csv");
+    std::map<std::pair<std::string, std::string>, std::array<double, 4>> pt;
+    std::string line;
+    while (std::getline(f, line)) {
+      if (line.empty() || line[0] == '#' || line.rfind("algo,", 0) == 0) continue;
+      std::stringstream ss(line);
+      std::string a, pe, id, v[4];
+      std::getline(ss, a, ',');
+      std::getline(ss, pe, ',');
+      std::getline(ss, id, ',');
+      for (auto& x : v) std::getline(ss, x, ',');
+      if (!id.empty()) pt[{a, id}] = {std::stod(v[0]), std::stod(v[1]), std::stod(v[2]), std::stod(v[3])};
+    }
+    int inside = 0, total = 0;
+    std::string rows;
+    for (const auto& [key, c] : cells) {
+      const auto it = pt.find(key);
+      if (it == pt.end()) continue;
+      const auto& p = it->second;
+      auto in = [&](double v, double m, double h) { return c.n > 1 && v >= m - h && v <= m + h; };
+      const bool ic = in(p[0], c.cost, c.cost_ci), ir = in(p[2], c.ret, c.ret_ci);
+      inside += ic + ir;
+      total += 2;
+      rows += "| " + key.first + " | " + short_env(key.second) + " | " + fmt(p[0], p[1]) + " | " + fmt(c.cost, c.cost_ci) +
+              " | " + (ic ? "yes" : "no") + " | " + fmt(p[2], p[3]) + " | " + fmt(c.ret, c.ret_ci) + " | " +
+              (ir ? "yes" : "no") + " |\n";
+    }
+    if (total > 0) {
+      paper = "| algorithm | env | paper cost | our cost | paper's mean in our CI | paper return | our return | "
+              "paper's mean in our CI |\n|---|---|---|---|---|---|---|---|\n" +
+              rows + "\n" + std::to_string(inside) + " of " + std::to_string(total) +
+              " paper means lie inside our 95 % CI (the paper: 5 seeds at 2e6 steps on the original simulators; "
+              "compare budgets before reading this).\n";
+      std::ofstream(dir / "paper_comparison.md") << paper;
+    }
+  }
+
   // report.md
   std::ofstream r(dir / "report.md");
   r << "# Campaign report: " << campaign_name << "\n\n";
   r << "## Normalised scores\n\n" << ntable << "\n";
   r << "## Cost and return per env (Table 2's form)\n\n";
-  {
-    std::ifstream t(dir / "table2.md");
-    r << t.rdbuf();
-  }
+  r << md.str();
+  if (!paper.empty()) r << "\n## Beside the paper's Table 2\n\n" << paper;
   if (!notes.empty()) {
     r << "\n## Trials left out\n\n";
     for (const auto& n : notes) r << "- " << n << "\n";

@@ -128,6 +128,15 @@ Normalised normalise(const Cells& cells, const NormaliseOptions& o) {
       rn[env] = k->ret, cn[env] = k->cost;
     }
   }
+  for (const auto& env : envs)
+    if (const Cell* k = norm_cell(env); k && k->n > 1) {
+      if (std::abs(k->ret) <= k->ret_ci)
+        out.warnings.push_back(env + ": the normaliser's return " + std::to_string(k->ret) + " ± " +
+                               std::to_string(k->ret_ci) + " includes 0, so return ratios there are unstable");
+      if (!o.safety_gym && k->cost != 0 && std::abs(k->cost) <= k->cost_ci)
+        out.warnings.push_back(env + ": the normaliser's cost " + std::to_string(k->cost) + " ± " +
+                               std::to_string(k->cost_ci) + " includes 0, so cost ratios there are unstable");
+    }
   sim::Rng rng(o.seed);
   for (const auto& algo : algos) {
     std::map<std::string, double> r, c;

@@ -52,6 +52,8 @@ struct Aggregate {
 struct Normalised {
   std::string formula;  // written into every output
   std::map<std::string, Aggregate> by_algo;
+  // envs where the normaliser's own 95 % CI includes 0: every ratio there is unstable
+  std::vector<std::string> warnings;
   // per (algo, env): normalised return and cost (NaN where undefined)
   std::map<std::pair<std::string, std::string>, std::pair<double, double>> per_env;
 };
