@@ -48,8 +48,9 @@ family() {  # family <name> <fdpi run arguments...>
     sleep "$(awk -v d="$d" 'BEGIN{printf "%.3f", d/1000}')"
     local killed=0
     if kill -0 $pid 2>/dev/null; then
-      kill -9 $pid; wait $pid 2>/dev/null
-      killed=1
+      kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+      # 137: killed; anything else: it ended on its own just before the kill
+      [ $? -eq 137 ] && killed=1
       echo "     $name: kill -9 after ${d} ms ($(grep -o '"status": "[a-z]*"' "$part/status.json"))"
     else
       wait $pid 2>/dev/null
