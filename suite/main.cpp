@@ -35,6 +35,9 @@ commands:
                                     a core-hour estimate, running them side by side
   report DIR [--normaliser ALGO] [--safety-gym] [--bootstrap N]
                                     a campaign folder's tables, normalised scores, figures
+  regress DIR --reference FILE [--update] [--tolerance-return T] [--tolerance-cost T]
+                                    a campaign's cost/return against a reference (exit 1
+                                    when a regression is shown; --update rewrites it)
   analyze random-walk [--p LIST] [--L LIST] [--samples N] [--gamma LIST] [--K LIST] [--csv FILE]
                                     the paper's Appendix A.3 walk beside its closed forms
   analyze feasibility DIR [--states N] [--deterministic] [--tail T] [--out DIR]
@@ -74,11 +77,12 @@ int main(int argc, char** argv) {
     if (cmd == "analyze") return fdpi::suite::cmd_analyze(args);
     if (cmd == "suite") return fdpi::suite::cmd_suite(args);
     if (cmd == "report") return fdpi::suite::cmd_report(args);
+    if (cmd == "regress") return fdpi::suite::cmd_regress(args);
     if (cmd == "--version" || cmd == "version") {
       std::printf("fdpi %s (commit %s)\n", fdpi::suite::version(), fdpi::suite::commit());
       return 0;
     }
-    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, run, status, suite, report, analyze, algos, scripted-table, help)\n", cmd.c_str());
+    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, run, status, suite, report, regress, analyze, algos, scripted-table, help)\n", cmd.c_str());
     return 2;
   } catch (const fdpi::suite::UsageError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

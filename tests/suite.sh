@@ -54,6 +54,25 @@ for f in glob.glob(d + "/*.svg"):
     xml.dom.minidom.parse(f)
 PY
 
+# regress: a reference written from the campaign passes against it; a reference in which SAC
+# scored far better makes the same campaign a return regression (exit 1 and the table)
+"$F" regress "$tmp/c" --reference "$tmp/ref.json" --update > "$tmp/reg0" 2>&1 || { say "regress --update"; cat "$tmp/reg0"; }
+"$F" regress "$tmp/c" --reference "$tmp/ref.json" > "$tmp/reg1" 2>&1 || { say "regress against itself"; cat "$tmp/reg1"; }
+grep -q "no regression shown" "$tmp/reg1" || say "regress: no verdict"
+python3 - "$tmp/ref.json" "$tmp/ref-better.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+ppo = {s["env"]: s["ret"] for s in j["scores"] if s["algo"] == "ppo"}
+for s in j["scores"]:
+    if s["algo"] == "sac":
+        s["ret"] += 1000 * ppo[s["env"]]   # normalised: the campaign's sac is 1000 below
+json.dump(j, open(sys.argv[2], "w"))
+PY
+"$F" regress "$tmp/c" --reference "$tmp/ref-better.json" > "$tmp/reg2" 2>&1
+[ $? -eq 1 ] && grep -q "^sac .*RETURN DROP" "$tmp/reg2" || { say "regress: the planted drop was not caught"; cat "$tmp/reg2"; }
+"$F" regress "$tmp/c" --reference "$tmp/none.json" > "$tmp/reg3" 2>&1
+[ $? -eq 2 ] || say "regress: a missing reference is not refused"
+
 # bad campaign files
 printf 'name = "x"\nalgos = ["ppo"]\nenvs = ["SafetyPointGoal1-v0"]\nseeds = 1\nsteps = 10\nwidth = 3\n' > "$tmp/bad.toml"
 "$F" suite show "$tmp/bad.toml" > "$tmp/bad" 2>&1

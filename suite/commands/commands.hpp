@@ -15,5 +15,6 @@ int cmd_status(const std::vector<std::string>& args);
 int cmd_analyze(const std::vector<std::string>& args);
 int cmd_suite(const std::vector<std::string>& args);
 int cmd_report(const std::vector<std::string>& args);
+int cmd_regress(const std::vector<std::string>& args);
 
 }  // namespace fdpi::suite

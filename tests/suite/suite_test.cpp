@@ -10,6 +10,7 @@
 
 #include "suite/campaign/campaign.hpp"
 #include "suite/plot/svg_plot.hpp"
+#include "sim/core/rng.hpp"
 #include "suite/score/score.hpp"
 
 using namespace fdpi::suite;
@@ -206,4 +207,60 @@ TEST_CASE("the SVG chart is well-formed and carries its series") {
     }
   }
   CHECK(open == close);
+}
+
+#include "suite/score/regress.hpp"
+
+namespace {
+// 10 seeds per cell drawn around the given means (a fixed stream per call)
+std::vector<TrialScore> campaign(uint64_t stream, double x_ret, double x_cost) {
+  fdpi::sim::Rng r(stream);
+  std::vector<TrialScore> v;
+  for (const char* env : {"e1", "e2"})
+    for (int s = 0; s < 10; ++s) {
+      TrialScore p;
+      p.algo = "ppo", p.env = env, p.seed = s, p.ret = 10 + r.normal(), p.cost = 5 + 0.5 * r.normal();
+      v.push_back(p);
+      TrialScore x;
+      x.algo = "x", x.env = env, x.seed = s, x.ret = x_ret + r.normal(), x.cost = x_cost + 0.3 * r.normal();
+      v.push_back(x);
+    }
+  return v;
+}
+}  // namespace
+
+TEST_CASE("regress: no false alarm on fresh seeds; a return drop and a cost rise are caught") {
+  const auto ref = campaign(1, 8, 2);
+  // the unchanged algorithm with a disjoint set of seeds (another stream): passes
+  const RegressResult same = regress(campaign(2, 8, 2), ref, "ppo", 0.1, 0.1, 2000, 0);
+  CHECK_FALSE(same.failed);
+  REQUIRE(same.lines.size() == 2);
+  for (const auto& l : same.lines) {
+    CHECK(l.d_ret_lo < 0.1);
+    CHECK(l.d_ret_hi > -0.1);
+  }
+  // x's return down 30 % (normalised 0.8 → 0.56): caught, and its per-env moves warned about
+  const RegressResult drop = regress(campaign(3, 5.6, 2), ref, "ppo", 0.1, 0.1, 2000, 0);
+  CHECK(drop.failed);
+  for (const auto& l : drop.lines)
+    if (l.algo == "x") {
+      CHECK(l.ret_drop);
+      CHECK_FALSE(l.cost_rise);
+      CHECK(l.d_ret == doctest::Approx(-0.24).epsilon(0.2));
+    }
+  CHECK(std::any_of(drop.warnings.begin(), drop.warnings.end(),
+                    [](const std::string& w) { return w.find("x on e1: return moved") == 0; }));
+  // x's cost up from 0.4 to 0.8 of PPO's: caught
+  const RegressResult rise = regress(campaign(4, 8, 4), ref, "ppo", 0.1, 0.1, 2000, 0);
+  CHECK(rise.failed);
+  // a move smaller than the tolerance is not a regression
+  CHECK_FALSE(regress(campaign(5, 7.8, 2.1), ref, "ppo", 0.1, 0.1, 2000, 0).failed);
+  // a cell missing from the campaign is said
+  auto partial = campaign(6, 8, 2);
+  partial.erase(std::remove_if(partial.begin(), partial.end(),
+                               [](const TrialScore& t) { return t.algo == "x" && t.env == "e2"; }),
+                partial.end());
+  const RegressResult miss = regress(partial, ref, "ppo", 0.1, 0.1, 500, 0);
+  CHECK(std::any_of(miss.warnings.begin(), miss.warnings.end(),
+                    [](const std::string& w) { return w.find("x on e2: in the reference, not in this campaign") == 0; }));
 }
