@@ -161,7 +161,8 @@ TEST_CASE("normalisation: ratios to the normaliser, a zero cost guarded, the boo
   w[4].ret = 1, w[5].ret = 9;  // e1 mean still 5
   NormaliseOptions o2;
   o2.bootstrap = 4000;
-  const Aggregate& y = normalise(cells_of(w), o2).by_algo.at("x");
+  const Normalised ny = normalise(cells_of(w), o2);
+  const Aggregate& y = ny.by_algo.at("x");
   CHECK(y.ret == doctest::Approx(1.0));
   CHECK(y.ret_lo < y.ret);
   CHECK(y.ret_hi > y.ret);
