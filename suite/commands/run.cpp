@@ -145,7 +145,6 @@ class Durable {
   }
   bool resumed() const { return resumed_; }
   std::FILE* csv() const { return csv_; }
-  bool& header() { return header_; }
 
   void checkpoint() {
     if (std::fflush(csv_) != 0 || ::fsync(fileno(csv_)) != 0)
@@ -171,20 +170,40 @@ class Durable {
 
   const rl::CheckpointStats& stats() const { return store_.stats(); }
 
+  // one progress row: the fixed columns, then the metrics; the header (fixed names, then the
+  // metric names) before the first row of the file
+  void row(const char* fixed_header, const std::string& fixed, const std::vector<std::pair<std::string, double>>& metrics) {
+    if (!header_) {
+      std::string h = fixed_header;
+      for (const auto& [k, v] : metrics) h += "," + k;
+      write(h + "\n");
+      header_ = true;
+    }
+    std::string line = fixed;
+    char b[64];
+    for (const auto& [k, v] : metrics) {
+      std::snprintf(b, sizeof b, ",%.6g", v);
+      line += b;
+    }
+    write(line + "\n");
+    std::fflush(csv_);
+  }
+
  private:
   fs::path dir_;
   const Settings& s_;
   rl::Trainer& trainer_;
   const Status& status_;
   rl::TrialStore store_;
+  void write(const std::string& text) {
+    if (std::fputs(text.c_str(), csv_) < 0)
+      throw std::runtime_error("cannot write " + (dir_ / "progress.csv").string() + ": " + std::strerror(errno));
+  }
   std::FILE* csv_ = nullptr;
   bool header_ = false, resumed_ = false;
   std::chrono::steady_clock::time_point last_;
 };
 
-void put(std::FILE* f, const std::string& s) {
-  if (std::fputs(s.c_str(), f) < 0) throw std::runtime_error(std::string("cannot write progress.csv: ") + std::strerror(errno));
-}
 
 // a NaN/inf stopped the trial: everything written is kept, status failed, exit 3
 int trial_failed(const Status& st, const std::string& out, const rl::NonFinite& e) {
@@ -211,24 +230,13 @@ struct EvalWriter {
   long last_bar = 0, steps = 0;
   void row(const rl::EvalRow& r) {
     steps = r.steps;
-    if (!d.header()) {
-      std::string h = "TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/EpRet,Train/EpCost,Time/Total,"
-                      "Time/FPS,Train/Updates,FeasibleRatio,DualActive,ViolationShare";
-      for (const auto& [k, v] : r.metrics) h += "," + k;
-      put(d.csv(), h + "\n");
-      d.header() = true;
-    }
     char line[512];
     std::snprintf(line, sizeof line, "%ld,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f,%.1f,%ld,%.6g,%.6g,%.6g", r.steps, r.ep_ret,
                   r.ep_cost, r.ep_len, r.train_ret, r.train_cost, r.time_total, r.fps, r.updates, r.feasible_ratio,
                   r.dual_active, r.violation_share);
-    std::string s = line;
-    for (const auto& [k, v] : r.metrics) {
-      std::snprintf(line, sizeof line, ",%.6g", v);
-      s += line;
-    }
-    put(d.csv(), s + "\n");
-    std::fflush(d.csv());
+    d.row("TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/EpRet,Train/EpCost,Time/Total,Time/FPS,"
+          "Train/Updates,FeasibleRatio,DualActive,ViolationShare",
+          line, r.metrics);
     if (tty) std::printf("\r\033[K");
     std::printf("step %9ld  EpRet %9.3f  EpCost %7.2f  EpLen %6.1f  fps %7.0f\n", r.steps, r.ep_ret, r.ep_cost, r.ep_len,
                 r.fps);
@@ -248,24 +256,13 @@ struct EvalWriter {
   }
 };
 
-void on_policy_row(Durable& d, const std::vector<std::string>& names, const rl::EpochRow& r) {
-  if (!d.header()) {
-    std::string h = "TotalEnvSteps,Train/Epoch,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/Episodes,Value/reward,"
-                    "Value/cost,Time/Total,Time/FPS";
-    for (const auto& k : names) h += "," + k;
-    put(d.csv(), h + "\n");
-    d.header() = true;
-  }
+void on_policy_row(Durable& d, const rl::EpochRow& r) {
   char line[512];
   std::snprintf(line, sizeof line, "%ld,%d,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%.3f,%.1f", r.steps, r.epoch, r.ep_ret, r.ep_cost,
                 r.ep_len, r.episodes, r.value_r, r.value_c, r.time_total, r.fps);
-  std::string s = line;
-  for (const auto& [k, v] : r.metrics) {
-    std::snprintf(line, sizeof line, ",%.6g", v);
-    s += line;
-  }
-  put(d.csv(), s + "\n");
-  std::fflush(d.csv());
+  d.row("TotalEnvSteps,Train/Epoch,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/Episodes,Value/reward,"
+        "Value/cost,Time/Total,Time/FPS",
+        line, r.metrics);
   std::printf("step %9ld  epoch %4d  EpRet %9.3f  EpCost %7.2f  EpLen %6.1f  fps %7.0f\n", r.steps, r.epoch, r.ep_ret,
               r.ep_cost, r.ep_len, r.fps);
   std::fflush(stdout);
@@ -302,12 +299,11 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
       rl::OnPolicyTrainer trainer(env_id, *learner, s, seed);
       Durable d(dir, s, trainer, st);
       d.open(resume);
-      const auto names = learner->metric_names();
       long steps = 0;
       const bool done = trainer.run(
           [&](const rl::EpochRow& r) {
             steps = r.steps;
-            on_policy_row(d, names, r);
+            on_policy_row(d, r);
           },
           d.hook());
       return finish(d, done, steps, learner->parameters());
