@@ -1,5 +1,9 @@
 #include "suite/run_folder.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -38,6 +42,15 @@ RunInfo read_run(const fs::path& dir) {
     throw UsageError((dir / "config.json").string() + " cannot be read back: " + e.what());
   }
   return r;
+}
+
+bool run_dir_locked(const fs::path& dir) {
+  const int fd = ::open((dir / ".lock").c_str(), O_RDONLY);
+  if (fd < 0) return false;
+  const bool locked = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
+  if (!locked) ::flock(fd, LOCK_UN);
+  ::close(fd);
+  return locked;
 }
 
 void load_params(const fs::path& dir, const std::vector<std::pair<std::string, rl::nn::ParamVec<float>*>>& params) {

@@ -22,6 +22,10 @@ struct RunInfo {
 // UsageError when the folder holds no readable trial
 RunInfo read_run(const std::filesystem::path& dir);
 
+// true while a live process holds the trial's lock (DIR/.lock): a "running" status.json
+// whose lock is free belongs to a process that is gone
+bool run_dir_locked(const std::filesystem::path& dir);
+
 // loads checkpoint.bin's vectors into params by name; every vector must be present with
 // its size, or a runtime_error names the first that is not
 void load_params(const std::filesystem::path& dir,

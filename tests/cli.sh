@@ -161,6 +161,11 @@ python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert j['all']['n'
   || { echo "FAIL analyze-feas: json"; fail=1; }
 check analyze-traj 0 "$FDPI" analyze trajectories "$tmp/fd" --steps 300
 check analyze-viol 0 "$FDPI" analyze violation "$tmp/fd" --svg "$tmp/v.svg"
+want=$(python3 -c "
+import csv, math, sys
+v = [float(r['ViolationShare']) for r in csv.DictReader(open(sys.argv[1]))]
+k = max(1, math.ceil(len(v) / 10)); print('%.5f' % (sum(v[-k:]) / k))" "$tmp/fd/progress.csv")
+expect analyze-viol "$want"
 for f in "$tmp/fd/analysis/feasibility_error.svg" "$tmp/fd/analysis/trajectories.svg" "$tmp/v.svg"; do
   python3 -c "import sys, xml.dom.minidom as m; m.parse(sys.argv[1])" "$f" || { echo "FAIL analyze: $f is not XML"; fail=1; }
 done

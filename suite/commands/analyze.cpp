@@ -24,7 +24,9 @@
 #include "suite/args.hpp"
 #include "suite/commands/commands.hpp"
 #include "suite/plot/svg_plot.hpp"
+#include "suite/campaign/store.hpp"
 #include "suite/run_folder.hpp"
+#include "suite/score/score.hpp"
 
 namespace fdpi::suite {
 namespace fs = std::filesystem;
@@ -271,33 +273,16 @@ int feasibility(const std::vector<std::string>& argv) {
   return 0;
 }
 
-// the mean of a progress.csv column over the last 10 % of rows (at least one)
-bool last_tenth(const fs::path& csv, const std::string& column, double& mean, long& rows) {
-  std::ifstream f(csv);
-  std::string line;
-  if (!std::getline(f, line)) return false;
-  int col = -1, k = 0;
-  {
-    std::stringstream ss(line);
-    std::string h;
-    while (std::getline(ss, h, ',')) {
-      if (h == column) col = k;
-      ++k;
-    }
-  }
-  if (col < 0) return false;
+// the replay's violation share over the last 10 % of a run's progress rows (the same rows
+// the suite scores)
+bool last_tenth_violation(const fs::path& csv, double& mean, long& rows) {
   std::vector<double> v;
-  while (std::getline(f, line)) {
-    std::stringstream ss(line);
-    std::string x;
-    for (int i = 0; std::getline(ss, x, ','); ++i)
-      if (i == col) v.push_back(std::strtod(x.c_str(), nullptr));
-  }
+  for (const EvalRecord& r : read_progress(csv))
+    if (r.has_violation) v.push_back(r.violation_share);
   if (v.empty()) return false;
-  const size_t n = std::max<size_t>(1, (v.size() + 9) / 10);
-  mean = 0;
-  for (size_t i = v.size() - n; i < v.size(); ++i) mean += v[i] / double(n);
-  rows = long(n);
+  const TrialScore s = score_rows(v, v);
+  mean = s.ret;
+  rows = s.rows;
   return true;
 }
 
@@ -322,7 +307,7 @@ int violation(const std::vector<std::string>& argv) {
     const RunInfo r = read_run(d);
     double m = 0;
     long n = 0;
-    if (!last_tenth(fs::path(d) / "progress.csv", "ViolationShare", m, n)) {
+    if (!fs::exists(fs::path(d) / "progress.csv") || !last_tenth_violation(fs::path(d) / "progress.csv", m, n)) {
       std::printf("%-44s %-10s %-24s %6llu %6s %10s\n", d.c_str(), r.algo.c_str(), r.env.c_str(),
                   (unsigned long long)r.seed, "-", "(none)");
       continue;

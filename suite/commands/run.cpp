@@ -86,14 +86,6 @@ int lock_run_dir(const fs::path& dir) {
   }
   return fd;
 }
-bool run_dir_locked(const fs::path& dir) {
-  const int fd = ::open((dir / ".lock").c_str(), O_RDONLY);
-  if (fd < 0) return false;
-  const bool locked = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
-  if (!locked) ::flock(fd, LOCK_UN);
-  ::close(fd);
-  return locked;
-}
 
 void write_params(const fs::path& dir, const std::vector<std::pair<std::string, rl::nn::ParamVec<float>*>>& params) {
   std::string b;
@@ -111,8 +103,8 @@ void write_params(const fs::path& dir, const std::vector<std::pair<std::string, 
 // that writes checkpoints (at evaluations, every checkpoint_every seconds, on a signal).
 class Durable {
  public:
-  Durable(const fs::path& dir, const Settings& s, rl::Trainer& t, const Status& st)
-      : dir_(dir), s_(s), trainer_(t), status_(st), store_(dir / "state") {}
+  Durable(const fs::path& dir, const Settings& s, rl::Trainer& t)
+      : dir_(dir), s_(s), trainer_(t), store_(dir / "state") {}
   ~Durable() {
     if (csv_) std::fclose(csv_);
   }
@@ -193,7 +185,6 @@ class Durable {
   fs::path dir_;
   const Settings& s_;
   rl::Trainer& trainer_;
-  const Status& status_;
   rl::TrialStore store_;
   void write(const std::string& text) {
     if (std::fputs(text.c_str(), csv_) < 0)
@@ -297,7 +288,7 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
     if (rl::is_on_policy(algo)) {
       auto learner = rl::make_on_policy_algorithm(algo, spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
       rl::OnPolicyTrainer trainer(env_id, *learner, s, seed);
-      Durable d(dir, s, trainer, st);
+      Durable d(dir, s, trainer);
       d.open(resume);
       long steps = 0;
       const bool done = trainer.run(
@@ -311,7 +302,7 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
     if (rl::is_fcsrl(algo)) {
       auto learner = rl::make_fcsrl(spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
       rl::FcsrlTrainer trainer(env_id, *learner, s, seed);
-      Durable d(dir, s, trainer, st);
+      Durable d(dir, s, trainer);
       d.open(resume);
       EvalWriter w{d, tty, long(s["steps"])};
       const bool done = trainer.run([&](const rl::EvalRow& r) { w.row(r); }, [&](long k) { w.tick(k); }, d.hook());
@@ -319,7 +310,7 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
     }
     auto learner = rl::make_algorithm(algo, spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
     rl::OffPolicyTrainer trainer(env_id, *learner, s, seed);
-    Durable d(dir, s, trainer, st);
+    Durable d(dir, s, trainer);
     d.open(resume);
     EvalWriter w{d, tty, long(s["steps"])};
     const bool done = trainer.run([&](const rl::EvalRow& r) { w.row(r); }, [&](long k) { w.tick(k); }, d.hook());

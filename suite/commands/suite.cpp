@@ -76,14 +76,7 @@ std::string trial_state(const fs::path& dir, std::string& commit, std::string& r
   if (s == "finished") return "finished";
   if (s == "failed") return "failed";
   // running or interrupted: is the lock held?
-  const int fd = ::open((dir / ".lock").c_str(), O_RDONLY);
-  if (fd >= 0) {
-    const bool locked = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
-    if (!locked) ::flock(fd, LOCK_UN);
-    ::close(fd);
-    if (locked) return "running";
-  }
-  return "interrupted";
+  return run_dir_locked(dir) ? "running" : "interrupted";
 }
 
 void import_folder(Store& store, const fs::path& dir, const std::string& id, const std::string& campaign) {
@@ -166,7 +159,7 @@ int run(const std::vector<std::string>& argv) {
   Store store(out / "results.db");
 
   // decide each trial's fate
-  std::vector<size_t> todo;
+  std::vector<size_t> pending;
   std::vector<bool> resume(c.trials.size(), false);
   int skipped = 0, other_version = 0, failed_before = 0;
   for (size_t i = 0; i < c.trials.size(); ++i) {
@@ -178,7 +171,7 @@ int run(const std::vector<std::string>& argv) {
       if (commit_of != commit()) ++other_version;
       if (rerun && commit_of != commit()) {
         fs::remove_all(dir);
-        todo.push_back(i);
+        pending.push_back(i);
       } else {
         ++skipped;
         import_folder(store, dir, t.id, c.name);
@@ -186,7 +179,7 @@ int run(const std::vector<std::string>& argv) {
     } else if (st == "failed") {
       if (retry) {
         fs::remove_all(dir);
-        todo.push_back(i);
+        pending.push_back(i);
       } else {
         ++failed_before;
         import_folder(store, dir, t.id, c.name);
@@ -196,12 +189,12 @@ int run(const std::vector<std::string>& argv) {
       throw UsageError("fdpi suite run: " + dir.string() + " is being run by another process");
     } else {
       resume[i] = st == "interrupted";
-      todo.push_back(i);
+      pending.push_back(i);
     }
   }
   std::printf("campaign %s: %zu trials; %d finished already%s, %zu to run (%d resumed from their checkpoints), %d jobs\n",
               c.name.c_str(), c.trials.size(), skipped,
-              other_version ? (" (" + std::to_string(other_version) + " by another version)").c_str() : "", todo.size(),
+              other_version ? (" (" + std::to_string(other_version) + " by another version)").c_str() : "", pending.size(),
               int(std::count(resume.begin(), resume.end(), true)), jobs);
   std::fflush(stdout);
 
@@ -219,7 +212,7 @@ int run(const std::vector<std::string>& argv) {
   size_t next = 0, done = 0;
   int failures = 0;
   double est_total = 0, est_done = 0;
-  for (size_t i : todo) est_total += double(c.trials[i].steps) / samples_per_second(c.trials[i].algo, c.trials[i].env);
+  for (size_t i : pending) est_total += double(c.trials[i].steps) / samples_per_second(c.trials[i].algo, c.trials[i].env);
   const auto t0 = std::chrono::steady_clock::now();
   auto spawn = [&](size_t i) {
     const TrialSpec& t = c.trials[i];
@@ -260,11 +253,11 @@ int run(const std::vector<std::string>& argv) {
     std::string names;
     for (const Running& r : running) names += " " + c.trials[r.index].algo + "/" + c.trials[r.index].env.substr(6, 12);
     std::printf("\r\033[K[%.*s%*s] %zu/%zu  ETA %s  running:%s", filled, "##############################", w - filled, "",
-                done, todo.size(), eta > 0 ? hms(eta).c_str() : "-", names.c_str());
+                done, pending.size(), eta > 0 ? hms(eta).c_str() : "-", names.c_str());
     std::fflush(stdout);
   };
-  while ((next < todo.size() || !running.empty())) {
-    while (!g_stop && next < todo.size() && int(running.size()) < jobs) spawn(todo[next++]);
+  while ((next < pending.size() || !running.empty())) {
+    while (!g_stop && next < pending.size() && int(running.size()) < jobs) spawn(pending[next++]);
     bar();
     int status = 0;
     const pid_t pid = ::waitpid(-1, &status, 0);

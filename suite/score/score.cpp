@@ -150,11 +150,6 @@ Normalised normalise(const Cells& cells, const NormaliseOptions& o) {
     aggregate(algo, r, c, rn, cn, a.ret, a.cost, a.envs_ret, a.envs_cost, &a.left_out);
     // stratified bootstrap: resample the seeds of every cell (and of the normaliser's)
     std::vector<double> br, bc;
-    auto resample = [&](const std::vector<double>& v) {
-      double s = 0;
-      for (size_t i = 0; i < v.size(); ++i) s += v[size_t(rng.below(v.size()))];
-      return s / double(v.size());
-    };
     for (int b = 0; b < o.bootstrap; ++b) {
       std::map<std::string, double> r2, c2, rn2 = rn, cn2 = cn;
       for (const auto& [env, v] : r) {
@@ -177,7 +172,6 @@ Normalised normalise(const Cells& cells, const NormaliseOptions& o) {
           rn2[env] = r2[env], cn2[env] = c2[env];
         }
       }
-      (void)resample;
       double x, y;
       int n1, n2;
       aggregate(algo, r2, c2, rn2, cn2, x, y, n1, n2, nullptr);
