@@ -37,8 +37,8 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 extern "C" void on_suite_signal(int sig) { g_stop = sig; }
 
-// measured env samples per second of one trial on one core (this machine, README's
-// benchmarks), for the core-hour estimate; families without a number use the off-policy one
+// env samples per second of one trial on one core at the default network sizes, from the
+// README's benchmark tables (bench_update, bench_env), for the core-hour estimate only
 double samples_per_second(const std::string& algo, const std::string& env) {
   const bool loco = env.find("Velocity") != std::string::npos;
   if (algo == "sac-fdpi" || algo == "sac-fdpi-paper") return 2 * 47.0;  // one update per 2 samples
