@@ -14,6 +14,10 @@ namespace fdpi::suite {
 
 nlohmann::json read_json(const std::filesystem::path& p);
 
+// a progress-row number: the shortest text that strtod reads back as exactly v (a value that is
+// a float widened, as most metrics are, prints as the float's shortest form); nan, inf, -inf
+std::string exact(double v);
+
 struct RunInfo {
   std::string algo, env, commit;
   uint64_t seed = 0;

@@ -3,15 +3,24 @@
 // scores (JSON: campaign, normaliser, tolerance {return, cost}, commit, scores[]). Exit 1 with
 // a table when a regression is shown (suite/score/regress.hpp), 0 otherwise; --update writes
 // the reference from this campaign instead (deliberately).
+//
+// fdpi regress DIR --golden FILE [--update]
+// The exact tier: every finished trial's progress rows (all columns but Time/*, as written,
+// i.e. every number exactly) against the golden rows FILE holds for this binary's numeric
+// platform (suite/version.hpp). Exit 1 naming the first differing row and columns of each
+// trial that moved; a platform FILE has no rows for is reported and skipped (exit 0), since
+// another compiler or instruction set gives other bits; --update records this platform's rows.
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "suite/args.hpp"
 #include "suite/campaign/campaign.hpp"
 #include "suite/campaign/store.hpp"
+#include "rl/train/checkpoint.hpp"
 #include "suite/commands/commands.hpp"
 #include "suite/run_folder.hpp"
 #include "suite/score/regress.hpp"
@@ -20,14 +29,172 @@
 namespace fdpi::suite {
 namespace fs = std::filesystem;
 
+namespace {
+
+std::string utc_now() {
+  const std::time_t now = std::time(nullptr);
+  char b[32];
+  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  return b;
+}
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  size_t a = 0;
+  for (;;) {
+    const size_t b = line.find(',', a);
+    out.push_back(line.substr(a, b == std::string::npos ? std::string::npos : b - a));
+    if (b == std::string::npos) return out;
+    a = b + 1;
+  }
+}
+
+// a trial's progress rows without the Time/* columns (wall-clock, never reproducible); the
+// first line is the header
+std::vector<std::string> exact_rows(const fs::path& csv) {
+  std::ifstream f(csv);
+  if (!f) throw std::runtime_error("cannot read " + csv.string());
+  std::vector<std::string> out;
+  std::vector<bool> keep;
+  for (std::string line; std::getline(f, line);) {
+    const auto cells = split_csv(line);
+    if (keep.empty())
+      for (const auto& c : cells) keep.push_back(c.rfind("Time/", 0) != 0);
+    if (cells.size() != keep.size())
+      throw std::runtime_error(csv.string() + ": row " + std::to_string(out.size()) + " has " +
+                               std::to_string(cells.size()) + " cells, the header " + std::to_string(keep.size()));
+    std::string r;
+    for (size_t i = 0; i < cells.size(); ++i)
+      if (keep[i]) r += (r.empty() ? "" : ",") + cells[i];
+    out.push_back(r);
+  }
+  if (out.empty()) throw std::runtime_error(csv.string() + " is empty");
+  return out;
+}
+
+// the trial's folder: beside results.db under its own name, else where the store says
+fs::path trial_folder(const fs::path& dir, const TrialRecord& t) {
+  const fs::path here = dir / fs::path(t.folder).filename();
+  return fs::exists(here / "progress.csv") ? here : fs::path(t.folder);
+}
+
+// the first difference between two row lists, as text; empty when they are equal
+std::string first_difference(const std::vector<std::string>& want, const std::vector<std::string>& got) {
+  if (want.empty() || got.empty() || want[0] != got[0])
+    return "the columns differ: golden " + (want.empty() ? "(none)" : want[0]) + " | now " + (got.empty() ? "(none)" : got[0]);
+  const auto head = split_csv(want[0]);
+  for (size_t r = 1; r < std::max(want.size(), got.size()); ++r) {
+    if (r >= want.size()) return "row " + std::to_string(r) + " is new (golden has " + std::to_string(want.size() - 1) + " rows)";
+    if (r >= got.size()) return "row " + std::to_string(r) + " is missing (now " + std::to_string(got.size() - 1) + " rows)";
+    if (want[r] == got[r]) continue;
+    const auto a = split_csv(want[r]), b = split_csv(got[r]);
+    std::string d = "row " + std::to_string(r) + " (" + head[0] + " " + a[0] + "):";
+    int shown = 0, moved = 0;
+    for (size_t i = 0; i < head.size() && i < a.size() && i < b.size(); ++i) {
+      if (a[i] == b[i]) continue;
+      ++moved;
+      if (shown++ < 4) d += " " + head[i] + " " + a[i] + " -> " + b[i] + ";";
+    }
+    if (moved > shown) d += " and " + std::to_string(moved - shown) + " more columns";
+    return d;
+  }
+  return "";
+}
+
+int golden(const fs::path& dir, Store& store, const std::string& path, bool update) {
+  const std::string platform = numeric_platform();
+  nlohmann::ordered_json file = nlohmann::ordered_json::object();
+  if (fs::exists(path)) {
+    std::ifstream f(path);
+    try {
+      file = nlohmann::ordered_json::parse(f);
+      if (!file.is_object() || (file.contains("platforms") && !file["platforms"].is_object())) throw std::runtime_error("not an object");
+    } catch (const std::exception& e) {
+      throw UsageError("fdpi regress: " + path + " is not a golden-rows file: " + e.what());
+    }
+  } else if (!update) {
+    throw UsageError("fdpi regress: no golden-rows file " + path + " (--golden FILE --update writes one)");
+  }
+  // this campaign's rows, keyed by algorithm / env / seed
+  std::map<std::string, std::pair<std::string, std::vector<std::string>>> now;
+  for (const TrialRecord& t : store.trials()) {
+    if (t.status != "finished") continue;
+    now[t.algo + " " + t.env + " s" + std::to_string(t.seed)] = {t.id, exact_rows(trial_folder(dir, t) / "progress.csv")};
+  }
+  if (now.empty()) throw UsageError("fdpi regress: no finished trial in " + (dir / "results.db").string());
+  if (update) {
+    nlohmann::ordered_json p;
+    p["commit"] = commit();
+    p["created"] = utc_now();
+    nlohmann::ordered_json trials = nlohmann::ordered_json::object();
+    for (const auto& [key, v] : now) trials[key] = {{"id", v.first}, {"rows", v.second}};
+    p["trials"] = trials;
+    if (!file.contains("platforms")) file["platforms"] = nlohmann::ordered_json::object();
+    file["platforms"][platform] = p;
+    rl::write_file_atomic(path, file.dump(1) + "\n");
+    std::printf("golden rows of %zu trials for platform '%s' written to %s\n", now.size(), platform.c_str(), path.c_str());
+    return 0;
+  }
+  if (!file.contains("platforms") || !file["platforms"].contains(platform)) {
+    std::string known;
+    if (file.contains("platforms"))
+      for (const auto& [k, v] : file["platforms"].items()) known += "\n  " + k;
+    std::printf("golden rows: %s has none for this binary's numeric platform\n  %s\nit has:%s\nskipped: bits "
+                "cannot be compared across platforms (record this one with --golden %s --update)\n",
+                path.c_str(), platform.c_str(), known.empty() ? " none" : known.c_str(), path.c_str());
+    return 0;
+  }
+  const auto& g = file["platforms"][platform];
+  int moved = 0, same = 0;
+  std::map<std::string, bool> seen;
+  try {
+    for (const auto& [key, v] : g.at("trials").items()) {
+      seen[key] = true;
+      const auto it = now.find(key);
+      if (it == now.end()) {
+        std::printf("MOVED   %s: not in this campaign\n", key.c_str());
+        ++moved;
+        continue;
+      }
+      const std::string d = first_difference(v.at("rows").get<std::vector<std::string>>(), it->second.second);
+      const std::string id = v.at("id").get<std::string>();
+      if (id != it->second.first) {
+        std::printf("MOVED   %s: other settings (trial id %s, golden %s)%s%s\n", key.c_str(), it->second.first.c_str(),
+                    id.c_str(), d.empty() ? "" : "; ", d.c_str());
+        ++moved;
+      } else if (!d.empty()) {
+        std::printf("MOVED   %s: %s\n", key.c_str(), d.c_str());
+        ++moved;
+      } else {
+        ++same;
+      }
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw UsageError("fdpi regress: " + path + " is not a golden-rows file: " + e.what());
+  }
+  for (const auto& [key, v] : now)
+    if (!seen.count(key)) std::printf("MOVED   %s: not in the golden rows\n", key.c_str()), ++moved;
+  std::printf("golden rows (%s, platform '%s', recorded by commit %s): %d trials bit for bit the same, %d moved\n",
+              path.c_str(), platform.c_str(), g.value("commit", std::string("?")).c_str(), same, moved);
+  if (moved)
+    std::printf("the numbers changed: if that is intended, record them with fdpi regress %s --golden %s --update\n",
+                dir.c_str(), path.c_str());
+  return moved ? 1 : 0;
+}
+
+}  // namespace
+
 int cmd_regress(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi regress: name a campaign folder (holding results.db)");
   const fs::path dir(argv[0]);
   const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()),
-                  {"reference", "bootstrap", "tolerance-return", "tolerance-cost"}, {"update"}, "fdpi regress");
-  const std::string ref_path = args.required("reference");
+                  {"reference", "golden", "bootstrap", "tolerance-return", "tolerance-cost"}, {"update"}, "fdpi regress");
+  if (args.has("golden") == args.has("reference"))
+    throw UsageError("fdpi regress: give either --reference FILE (scores) or --golden FILE (exact rows)");
   if (!fs::exists(dir / "results.db")) throw UsageError("fdpi regress: " + dir.string() + " holds no results.db");
   Store store(dir / "results.db");
+  if (args.has("golden")) return golden(dir, store, args.required("golden"), args.has("update"));
+  const std::string ref_path = args.required("reference");
   std::vector<TrialScore> cur;
   for (const TrialRecord& t : store.trials()) {
     if (t.status != "finished") continue;
@@ -65,10 +232,8 @@ int cmd_regress(const std::vector<std::string>& argv) {
     j["normaliser"] = normaliser;
     j["tolerance"] = {{"return", tol("return", old, 0.1)}, {"cost", tol("cost", old, 0.1)}};
     j["commit"] = commit();
-    const std::time_t now = std::time(nullptr);
-    char b[32];
-    std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-    j["created"] = b;
+    j["platform"] = numeric_platform();
+    j["created"] = utc_now();
     j["scores"] = nlohmann::ordered_json::array();
     for (const auto& s : cur)
       j["scores"].push_back({{"algo", s.algo}, {"env", s.env}, {"seed", s.seed}, {"ret", s.ret}, {"cost", s.cost}});

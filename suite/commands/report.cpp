@@ -328,7 +328,7 @@ int cmd_report(const std::vector<std::string>& argv) {
   r << "\n## Provenance\n\n";
   r << "- fdpi " << version() << ", report by commit " << commit() << "; trials run by commit(s):";
   for (const auto& c : commits) r << " " << c;
-  r << "\n- compiler: GCC " << __VERSION__ << "\n- CPU: " << cpu_model() << ", " << std::thread::hardware_concurrency()
+  r << "\n- compiler: GCC " << __VERSION__ << "; numeric platform of this binary: " << numeric_platform() << "\n- CPU: " << cpu_model() << ", " << std::thread::hardware_concurrency()
     << " hardware threads\n- campaign file: " << (fs::exists(dir / "campaign.toml") ? (dir / "campaign.toml").string() : "none")
     << "\n- trials scored: " << scores.size() << "\n";
   std::printf("%s\n", ntable.c_str());

@@ -172,11 +172,7 @@ class Durable {
       header_ = true;
     }
     std::string line = fixed;
-    char b[64];
-    for (const auto& [k, v] : metrics) {
-      std::snprintf(b, sizeof b, ",%.6g", v);
-      line += b;
-    }
+    for (const auto& [k, v] : metrics) line.append(",").append(exact(v));
     write(line + "\n");
     std::fflush(csv_);
   }
@@ -221,10 +217,12 @@ struct EvalWriter {
   long last_bar = 0, steps = 0;
   void row(const rl::EvalRow& r) {
     steps = r.steps;
-    char line[512];
-    std::snprintf(line, sizeof line, "%ld,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f,%.1f,%ld,%.6g,%.6g,%.6g", r.steps, r.ep_ret,
-                  r.ep_cost, r.ep_len, r.train_ret, r.train_cost, r.time_total, r.fps, r.updates, r.feasible_ratio,
-                  r.dual_active, r.violation_share);
+    char times[64];
+    std::snprintf(times, sizeof times, "%.3f,%.1f", r.time_total, r.fps);
+    const std::string line = std::to_string(r.steps) + "," + exact(r.ep_ret) + "," + exact(r.ep_cost) + "," +
+                             exact(r.ep_len) + "," + exact(r.train_ret) + "," + exact(r.train_cost) + "," + times + "," +
+                             std::to_string(r.updates) + "," + exact(r.feasible_ratio) + "," + exact(r.dual_active) +
+                             "," + exact(r.violation_share);
     d.row("TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/EpRet,Train/EpCost,Time/Total,Time/FPS,"
           "Train/Updates,FeasibleRatio,DualActive,ViolationShare",
           line, r.metrics);
@@ -248,9 +246,11 @@ struct EvalWriter {
 };
 
 void on_policy_row(Durable& d, const rl::EpochRow& r) {
-  char line[512];
-  std::snprintf(line, sizeof line, "%ld,%d,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%.3f,%.1f", r.steps, r.epoch, r.ep_ret, r.ep_cost,
-                r.ep_len, r.episodes, r.value_r, r.value_c, r.time_total, r.fps);
+  char times[64];
+  std::snprintf(times, sizeof times, "%.3f,%.1f", r.time_total, r.fps);
+  const std::string line = std::to_string(r.steps) + "," + std::to_string(r.epoch) + "," + exact(r.ep_ret) + "," +
+                           exact(r.ep_cost) + "," + exact(r.ep_len) + "," + std::to_string(r.episodes) + "," +
+                           exact(r.value_r) + "," + exact(r.value_c) + "," + times;
   d.row("TotalEnvSteps,Train/Epoch,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/Episodes,Value/reward,"
         "Value/cost,Time/Total,Time/FPS",
         line, r.metrics);
@@ -335,6 +335,7 @@ void write_config(const fs::path& dir, const std::string& algo, const std::strin
   j["seed"] = seed;
   j["version"] = FDPI_VERSION;
   j["commit"] = commit();
+  j["platform"] = numeric_platform();
   nlohmann::ordered_json set = nlohmann::ordered_json::object();
   for (const auto& [k, v] : s.values()) set[k] = v;  // doubles round-trip exactly
   j["settings"] = set;
