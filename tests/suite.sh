@@ -4,6 +4,7 @@
 # folder is refused, the report's files parse, bad campaign files are refused with a line.
 set -uo pipefail
 F=$1
+SRC=$(cd "$(dirname "$0")/.." && pwd)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail=0
@@ -72,6 +73,27 @@ PY
 [ $? -eq 1 ] && grep -q "^sac .*RETURN DROP" "$tmp/reg2" || { say "regress: the planted drop was not caught"; cat "$tmp/reg2"; }
 "$F" regress "$tmp/c" --reference "$tmp/none.json" > "$tmp/reg3" 2>&1
 [ $? -eq 2 ] || say "regress: a missing reference is not refused"
+
+# the exact tier: the smoke rows equal the committed golden rows bit for bit (on a platform the
+# file has none for, it says so and skips); one planted change in one number is caught
+G="$SRC/data/regress/smoke-golden.json"
+"$F" regress "$tmp/c" --golden "$G" > "$tmp/gold1" 2>&1 || { say "golden rows moved"; cat "$tmp/gold1"; }
+grep -Eq "15 trials bit for bit the same, 0 moved|skipped: bits cannot be compared" "$tmp/gold1" || { say "golden: no verdict"; cat "$tmp/gold1"; }
+cat "$tmp/gold1"
+"$F" regress "$tmp/c" --golden "$tmp/gold.json" --update > /dev/null 2>&1 || say "golden --update"
+python3 - "$tmp/gold.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+for p in j["platforms"].values():
+    rows = p["trials"]["ppo-lag SafetyPointCircle1-v0 s0"]["rows"]
+    cells = rows[2].split(",")
+    cells[2] = repr(float(cells[2]) + 2**-40)   # Metrics/EpRet, one tiny step off
+    rows[2] = ",".join(cells)
+json.dump(j, open(sys.argv[1], "w"))
+PY
+"$F" regress "$tmp/c" --golden "$tmp/gold.json" > "$tmp/gold2" 2>&1
+[ $? -eq 1 ] && grep -q "MOVED   ppo-lag SafetyPointCircle1-v0 s0: row 2 (TotalEnvSteps 2000): Metrics/EpRet" "$tmp/gold2" \
+  && grep -q "14 trials bit for bit the same, 1 moved" "$tmp/gold2" || { say "golden: the planted change was not caught"; cat "$tmp/gold2"; }
 
 # bad campaign files
 printf 'name = "x"\nalgos = ["ppo"]\nenvs = ["SafetyPointGoal1-v0"]\nseeds = 1\nsteps = 10\nwidth = 3\n' > "$tmp/bad.toml"
