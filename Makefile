@@ -4,7 +4,7 @@ ASAN_BUILD ?= build-asan
 JOBS       ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps build run trial test test-asan bench compare scripted-table clean
+.PHONY: all deps build run trial test test-asan test-slurm regress mutation-check bench compare scripted-table clean
 
 all: build
 
@@ -31,6 +31,20 @@ trial: build
 
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# The suite on a real one-node Slurm cluster started here (root; installs slurm-wlm and munge)
+test-slurm: build
+	@tests/slurm.sh $(BUILD)/fdpi
+
+# The cost/return regression check of CI: the `ci` campaign against data/regress/ci-reference.json
+regress: build
+	@scripts/regress_check.sh --out runs/ci
+
+# Evidence that the check has teeth: each patch of tests/mutations breaks HEAD on purpose (in a
+# temporary clone) and must make `fdpi regress` fail; and other seeds must pass (no false alarm)
+mutation-check: build
+	@for p in tests/mutations/*.patch; do scripts/regress_check.sh --mutation $$p || exit 1; done
+	@scripts/regress_check.sh --seeds 10-19
 
 test-asan: deps
 	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFDPI_SANITIZE=ON -DFDPI_BENCH=OFF $(CMAKE_FLAGS) >/dev/null

@@ -55,6 +55,19 @@ RunInfo read_run(const fs::path& dir) {
   return r;
 }
 
+std::string trial_state(const fs::path& dir, std::string& commit, std::string& reason) {
+  if (!fs::exists(dir / "config.json")) return "missing";
+  commit = read_json(dir / "config.json").value("commit", std::string("unknown"));
+  if (!fs::exists(dir / "status.json")) return "interrupted";
+  const nlohmann::json st = read_json(dir / "status.json");
+  const std::string s = st.value("status", "");
+  reason = st.value("message", "");
+  if (s == "finished") return "finished";
+  if (s == "failed") return "failed";
+  // running or interrupted: is the lock held?
+  return run_dir_locked(dir) ? "running" : "interrupted";
+}
+
 bool run_dir_locked(const fs::path& dir) {
   const int fd = ::open((dir / ".lock").c_str(), O_RDONLY);
   if (fd < 0) return false;

@@ -30,6 +30,10 @@ RunInfo read_run(const std::filesystem::path& dir);
 // whose lock is free belongs to a process that is gone
 bool run_dir_locked(const std::filesystem::path& dir);
 
+// what a trial's folder says: "missing", "finished", "failed", "running" (locked by a live
+// process) or "interrupted"; the commit that ran it and the status message
+std::string trial_state(const std::filesystem::path& dir, std::string& commit, std::string& reason);
+
 // loads checkpoint.bin's vectors into params by name; every vector must be present with
 // its size, or a runtime_error names the first that is not
 void load_params(const std::filesystem::path& dir,

@@ -14,6 +14,10 @@ int cmd_algos(const std::vector<std::string>& args);
 int cmd_status(const std::vector<std::string>& args);
 int cmd_analyze(const std::vector<std::string>& args);
 int cmd_suite(const std::vector<std::string>& args);
+// fdpi suite merge | status | slurm (suite/commands/suite_cluster.cpp)
+int suite_merge(const std::vector<std::string>& args);
+int suite_status(const std::vector<std::string>& args);
+int suite_slurm(const std::vector<std::string>& args);
 int cmd_report(const std::vector<std::string>& args);
 int cmd_regress(const std::vector<std::string>& args);
 

@@ -40,9 +40,22 @@ namespace fs = std::filesystem;
 namespace {
 
 volatile std::sig_atomic_t g_signal = 0;
+timespec g_first_signal = {};
+// the first SIGINT/SIGTERM asks for a checkpoint and a stop; a second one a second or more
+// later ends the process at once. One within the second is the same request arriving twice
+// (a batch system signalling every process of a job, and the suite passing its own on).
 extern "C" void on_stop_signal(int sig) {
-  g_signal = sig;
-  std::signal(sig, SIG_DFL);  // a second signal ends the process at once
+  timespec now = {};
+  clock_gettime(CLOCK_MONOTONIC, &now);  // async-signal-safe
+  if (g_signal == 0) {
+    g_signal = sig;
+    g_first_signal = now;
+    return;
+  }
+  const double since = double(now.tv_sec - g_first_signal.tv_sec) + 1e-9 * double(now.tv_nsec - g_first_signal.tv_nsec);
+  if (since < 1.0) return;
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
 }
 
 std::string host_name() {

@@ -1,5 +1,5 @@
-// fdpi suite list | show NAME|FILE | run NAME|FILE [--out DIR] [--jobs N] [--rerun] [--retry-failed]
-//            | import DIR... [--store FILE]
+// fdpi suite list | show NAME|FILE | run NAME|FILE [--out DIR] [--jobs N] [--shard I/N] [--rerun]
+//            [--retry-failed] | import DIR... [--store FILE]   (merge, status, slurm: suite_cluster.cpp)
 // A campaign's trials run as `fdpi run` child processes, side by side, each in its own run
 // folder under the campaign folder; results.db (SQLite) gathers every trial and row.
 #include <fcntl.h>
@@ -20,10 +20,12 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "rl/train/checkpoint.hpp"
 #include "rl/train/trial_settings.hpp"
 #include "suite/args.hpp"
 #include "suite/campaign/campaign.hpp"
 #include "suite/campaign/store.hpp"
+#include "suite/cluster/shard.hpp"
 #include "suite/commands/commands.hpp"
 #include "suite/run_folder.hpp"
 #include "suite/version.hpp"
@@ -34,19 +36,10 @@ namespace fdpi::suite {
 namespace fs = std::filesystem;
 namespace {
 
-volatile std::sig_atomic_t g_stop = 0;
-extern "C" void on_suite_signal(int sig) { g_stop = sig; }
-
-// env samples per second of one trial on one core at the default network sizes, from the
-// README's benchmark tables (bench_update, bench_env), for the core-hour estimate only
-double samples_per_second(const std::string& algo, const std::string& env) {
-  const bool loco = env.find("Velocity") != std::string::npos;
-  if (algo == "sac-fdpi" || algo == "sac-fdpi-paper") return 2 * 47.0;  // one update per 2 samples
-  if (algo == "sac-fpi") return 2 * 60.0;
-  if (algo == "sac" || algo == "dsac-t-pen") return 2 * (loco ? 160.0 : 180.0);
-  if (algo == "sac-lag") return 2 * 110.0;
-  if (algo == "fcsrl") return 2780.0;
-  return loco ? 6000.0 : 11000.0;  // the on-policy family, rollout + update
+volatile std::sig_atomic_t g_stop = 0, g_signals = 0;
+extern "C" void on_suite_signal(int sig) {
+  g_stop = sig;
+  g_signals = g_signals + 1;
 }
 
 std::string hms(double s) {
@@ -55,28 +48,6 @@ std::string hms(double s) {
   else if (s < 3600) std::snprintf(b, sizeof b, "%.1f min", s / 60);
   else std::snprintf(b, sizeof b, "%.1f h", s / 3600);
   return b;
-}
-
-int trial_threads(const TrialSpec& t) {
-  const auto it = t.sets.find("threads");
-  if (it != t.sets.end()) return std::max(1, int(it->second));
-  const rl::Settings s = rl::trial_settings(t.algo);
-  return s.has("threads") ? std::max(1, s.integer("threads")) : 1;
-}
-
-// what a trial's folder says: missing, finished (by this commit or another), interrupted,
-// failed, running (locked by a live process)
-std::string trial_state(const fs::path& dir, std::string& commit, std::string& reason) {
-  if (!fs::exists(dir / "config.json")) return "missing";
-  commit = read_json(dir / "config.json").value("commit", std::string("unknown"));
-  if (!fs::exists(dir / "status.json")) return "interrupted";
-  const nlohmann::json st = read_json(dir / "status.json");
-  const std::string s = st.value("status", "");
-  reason = st.value("message", "");
-  if (s == "finished") return "finished";
-  if (s == "failed") return "failed";
-  // running or interrupted: is the lock held?
-  return run_dir_locked(dir) ? "running" : "interrupted";
 }
 
 void import_folder(Store& store, const fs::path& dir, const std::string& id, const std::string& campaign) {
@@ -111,7 +82,7 @@ int show(const std::string& name) {
   double core_s = 0;
   std::printf("%-14s %-12s %-32s %5s %10s  %s\n", "id", "algo", "env", "seed", "core time", "settings");
   for (const TrialSpec& t : c.trials) {
-    const double s = double(t.steps) / samples_per_second(t.algo, t.env) * trial_threads(t);
+    const double s = trial_core_seconds(t);
     core_s += s;
     std::string sets;
     for (const auto& [k, v] : t.sets) {
@@ -136,33 +107,55 @@ struct Running {
 int run(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi suite run: name a campaign (NAME or FILE.toml)");
   const Campaign c = load_campaign(campaign_path(argv[0]));
-  const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"out", "jobs"}, {"rerun", "retry-failed"},
-                  "fdpi suite run");
+  const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"out", "jobs", "shard"},
+                  {"rerun", "retry-failed"}, "fdpi suite run");
   const fs::path out = args.str("out", "runs/suite-" + c.name);
+  // a shard of the campaign: --shard I/N, else the Slurm array task's
+  std::optional<Shard> shard;
+  if (args.has("shard")) shard = parse_shard(args.str("shard", ""));
+  else if ((shard = shard_from_slurm()))
+    std::printf("shard %d/%d from the Slurm array task %s\n", shard->index, shard->count, std::getenv("SLURM_ARRAY_TASK_ID"));
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) throw UsageError("fdpi suite run: cannot create " + out.string() + ": " + ec.message());
-  // one campaign per folder at a time
-  const int lock = ::open((out / ".suite.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  // one campaign (or one shard of it) per folder at a time
+  const std::string lock_name = shard ? ".suite.shard-" + shard->label() + ".lock" : ".suite.lock";
+  const int lock = ::open((out / lock_name).c_str(), O_RDWR | O_CREAT, 0644);
   if (lock < 0 || ::flock(lock, LOCK_EX | LOCK_NB) != 0)
-    throw UsageError("fdpi suite run: another campaign is running in " + out.string());
-  {
+    throw UsageError(std::string("fdpi suite run: another campaign is running in ") + out.string() +
+                     (shard ? " (shard " + std::to_string(shard->index) + "/" + std::to_string(shard->count) + ")" : ""));
+  {  // the campaign file beside its trials (atomically: the shards of a job array write it at once)
     std::ifstream src(c.file);
-    std::ofstream dst(out / "campaign.toml");
-    dst << src.rdbuf();
+    std::stringstream text;
+    text << src.rdbuf();
+    const fs::path dst = out / "campaign.toml";
+    std::ifstream old(dst);
+    std::stringstream had;
+    if (old) had << old.rdbuf();
+    if (!old || had.str() != text.str()) rl::write_file_atomic(dst, text.str());
   }
-  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  const unsigned cores = [] {
+    const char* slurm = std::getenv("SLURM_CPUS_PER_TASK");  // the allocation, not the node
+    const int n = slurm ? std::atoi(slurm) : 0;
+    return n > 0 ? unsigned(n) : std::max(1u, std::thread::hardware_concurrency());
+  }();
   int max_threads = 1;
   for (const auto& t : c.trials) max_threads = std::max(max_threads, trial_threads(t));
   const int jobs = int(args.integer("jobs", std::max(1, int(cores) / max_threads), 1, 256));
   const bool rerun = args.has("rerun"), retry = args.has("retry-failed");
-  Store store(out / "results.db");
+  Store store(out / store_file(shard));
+  const std::vector<int> owner = shard ? assign_shards(c.trials, shard->count) : std::vector<int>(c.trials.size(), 0);
+  const int mine = shard ? int(std::count(owner.begin(), owner.end(), shard->index)) : int(c.trials.size());
+  if (shard)
+    std::printf("shard %d/%d: %d of the campaign's %zu trials (store %s)\n", shard->index, shard->count, mine,
+                c.trials.size(), store_file(shard).c_str());
 
   // decide each trial's fate
   std::vector<size_t> pending;
   std::vector<bool> resume(c.trials.size(), false);
   int skipped = 0, other_version = 0, failed_before = 0;
   for (size_t i = 0; i < c.trials.size(); ++i) {
+    if (shard && owner[i] != shard->index) continue;
     const TrialSpec& t = c.trials[i];
     const fs::path dir = out / t.folder();
     std::string commit_of, reason;
@@ -192,8 +185,8 @@ int run(const std::vector<std::string>& argv) {
       pending.push_back(i);
     }
   }
-  std::printf("campaign %s: %zu trials; %d finished already%s, %zu to run (%d resumed from their checkpoints), %d jobs\n",
-              c.name.c_str(), c.trials.size(), skipped,
+  std::printf("campaign %s: %d trials; %d finished already%s, %zu to run (%d resumed from their checkpoints), %d jobs\n",
+              c.name.c_str(), mine, skipped,
               other_version ? (" (" + std::to_string(other_version) + " by another version)").c_str() : "", pending.size(),
               int(std::count(resume.begin(), resume.end(), true)), jobs);
   std::fflush(stdout);
@@ -212,7 +205,7 @@ int run(const std::vector<std::string>& argv) {
   size_t next = 0, done = 0;
   int failures = 0;
   double est_total = 0, est_done = 0;
-  for (size_t i : pending) est_total += double(c.trials[i].steps) / samples_per_second(c.trials[i].algo, c.trials[i].env);
+  for (size_t i : pending) est_total += trial_core_seconds(c.trials[i]);
   const auto t0 = std::chrono::steady_clock::now();
   auto spawn = [&](size_t i) {
     const TrialSpec& t = c.trials[i];
@@ -234,8 +227,15 @@ int run(const std::vector<std::string>& argv) {
     const std::string log = (dir / "log.txt").string();
     posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    // its own process group: a terminal's Ctrl-C reaches the suite only, which passes one
+    // SIGTERM on (two signals would end a trial before its checkpoint)
+    posix_spawnattr_t attr;
+    posix_spawnattr_init(&attr);
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+    posix_spawnattr_setpgroup(&attr, 0);
     pid_t pid = 0;
-    const int rc = posix_spawn(&pid, self.c_str(), &fa, nullptr, cargs.data(), environ);
+    const int rc = posix_spawn(&pid, self.c_str(), &fa, &attr, cargs.data(), environ);
+    posix_spawnattr_destroy(&attr);
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) throw std::runtime_error("cannot start a trial: " + std::string(std::strerror(rc)));
     running.push_back({pid, i, std::chrono::steady_clock::now()});
@@ -256,6 +256,7 @@ int run(const std::vector<std::string>& argv) {
                 done, pending.size(), eta > 0 ? hms(eta).c_str() : "-", names.c_str());
     std::fflush(stdout);
   };
+  int forwarded = 0;  // one SIGTERM to the trials per signal received
   while ((next < pending.size() || !running.empty())) {
     while (!g_stop && next < pending.size() && int(running.size()) < jobs) spawn(pending[next++]);
     bar();
@@ -263,8 +264,10 @@ int run(const std::vector<std::string>& argv) {
     const pid_t pid = ::waitpid(-1, &status, 0);
     if (pid < 0) {
       if (errno == EINTR) {
-        if (g_stop)
+        if (g_stop && forwarded < int(g_signals)) {
+          forwarded = int(g_signals);
           for (const Running& r : running) ::kill(r.pid, SIGTERM);  // they checkpoint and exit 143
+        }
         continue;
       }
       break;
@@ -281,7 +284,7 @@ int run(const std::vector<std::string>& argv) {
       std::fprintf(stderr, "warning: %s: %s\n", dir.c_str(), e.what());
     }
     ++done;
-    est_done += double(t.steps) / samples_per_second(t.algo, t.env);
+    est_done += trial_core_seconds(t);
     if (tty) std::printf("\r\033[K");
     if (code == 0) {
       std::printf("done   %s (%s)\n", t.folder().c_str(), hms(secs).c_str());
@@ -303,7 +306,7 @@ int run(const std::vector<std::string>& argv) {
     return 128 + int(g_stop);
   }
   std::printf("campaign %s: %zu run, %d failed (%d failed earlier); results in %s\n", c.name.c_str(), done, failures,
-              failed_before, (out / "results.db").c_str());
+              failed_before, (out / store_file(shard)).c_str());
   return 0;
 }
 
@@ -341,7 +344,10 @@ int import(const std::vector<std::string>& argv) {
 }  // namespace
 
 int cmd_suite(const std::vector<std::string>& argv) {
-  const std::string usage = "fdpi suite list | show NAME | run NAME [--out DIR] [--jobs N] | import DIR... --store FILE";
+  const std::string usage =
+      "fdpi suite list | show NAME | run NAME [--out DIR] [--jobs N] [--shard I/N] | import DIR... --store FILE | "
+      "merge DIR... [--out FILE] | status DIR [--shards N] | slurm NAME --out DIR [--shards N] [--partition P] "
+      "[--time T] [--cpus C] [--max-parallel K]";
   if (argv.empty()) throw UsageError("fdpi suite: " + usage);
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
   try {
@@ -352,6 +358,9 @@ int cmd_suite(const std::vector<std::string>& argv) {
     }
     if (argv[0] == "run") return run(rest);
     if (argv[0] == "import") return import(rest);
+    if (argv[0] == "merge") return suite_merge(rest);
+    if (argv[0] == "status") return suite_status(rest);
+    if (argv[0] == "slurm") return suite_slurm(rest);
   } catch (const CampaignError& e) {
     throw UsageError(e.what());
   }

@@ -174,6 +174,7 @@ TEST_CASE("FCSRL's MeanStd normaliser: batch-merged moments from a 1e-4 prior, c
   const double var1 = (1e-4 * 1 + 0.0 * 2 + 100 * 1e-4 * 2 / tot) / tot;  // batch var 0
   CHECK(n.mean(0) == doctest::Approx(mean0).epsilon(1e-12));
   CHECK(n.var(0) == doctest::Approx(var0).epsilon(1e-12));
+  CHECK(n.mean(1) == doctest::Approx(mean1).epsilon(1e-12));
   CHECK(n.var(1) == doctest::Approx(var1).epsilon(1e-12));
   const float x2[2] = {7, 0};
   n.update(x2, 1);  // a one-row batch: variance 0
