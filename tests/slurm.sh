@@ -116,26 +116,31 @@ job=$(sbatch --parsable "$script") || { say "sbatch refused the script"; exit 1;
 job=${job%%;*}
 step "submitted job array $job"
 
-# requeue one task while one of its trials runs (with a checkpoint already written)
-victim="" vtrial=""
-for _ in $(seq 600); do
+# both sac-lag trials (one per task) running with a checkpoint written: requeue one task the
+# way an admin or a preemption does (scontrol requeue: SIGTERM to the job), and send the other
+# the signal Slurm sends before the time limit (SIGUSR1 to the batch shell), after which the
+# script checkpoints and requeues itself
+declare -A task_of
+for _ in $(seq 900); do
+  task_of=()
   for d in "$T"/array/sac-lag-*; do
-    [ -f "$d/progress.csv" ] || continue
-    [ "$(wc -l < "$d/progress.csv")" -ge 2 ] || continue
+    [ -f "$d/progress.csv" ] && [ "$(wc -l < "$d/progress.csv")" -ge 2 ] || continue
     grep -q '"running"' "$d/status.json" 2> /dev/null || continue
-    vtrial=$d
-    break
+    for k in 0 1 2 3; do grep -q "start  $(basename "$d")" "$T/array/slurm/shard-$k.log" 2> /dev/null && task_of[$d]=$k; done
   done
-  [ -n "$vtrial" ] && break
+  [ ${#task_of[@]} -eq 2 ] && break
   sleep 0.1
 done
-[ -n "$vtrial" ] || { say "no sac-lag trial was seen running"; squeue; exit 1; }
-# which task runs it: the shard log that names the trial's folder
-for k in 0 1 2 3; do grep -q "start  $(basename "$vtrial")" "$T/array/slurm/shard-$k.log" 2> /dev/null && victim=$k; done
-[ -n "$victim" ] || { say "no shard log names $(basename "$vtrial")"; exit 1; }
-rows_before=$(($(wc -l < "$vtrial/progress.csv") - 1))
-step "requeue task ${job}_$victim while $(basename "$vtrial") runs (row $rows_before written)"
+[ ${#task_of[@]} -eq 2 ] || { say "the two sac-lag trials were not seen running at once"; squeue; ls "$T/array"; exit 1; }
+set -- "${!task_of[@]}"
+vtrial=$1 utrial=$2
+victim=${task_of[$vtrial]} usr1=${task_of[$utrial]}
+step "scontrol requeue ${job}_$victim while $(basename "$vtrial") runs ($(($(wc -l < "$vtrial/progress.csv") - 1)) rows)"
 scontrol requeue "${job}_$victim" || say "scontrol requeue"
+step "SIGUSR1 to the batch shell of ${job}_$usr1 (the time-limit warning) while $(basename "$utrial") runs"
+# (scancel may report "Job can not be altered now" and retry once the task has requeued itself;
+# what counts is what the task's log says below)
+timeout 20 scancel --batch --signal=USR1 "${job}_$usr1" 2>&1 | head -1
 
 # wait for the whole array (requeued tasks wait out Slurm's begin-time delay)
 for _ in $(seq 1800); do
@@ -146,8 +151,14 @@ done
 step "array finished"
 for k in 0 1 2 3; do echo "--- shard-$k.log"; cat "$T/array/slurm/shard-$k.log"; done
 
-grep -q "shard $victim/4.*start 1" "$T/array/slurm/shard-$victim.log" || say "task $victim did not start a second time"
-grep -q "resume" "$vtrial/log.txt" || say "the requeued trial was not resumed from its checkpoint"
+grep -q "SIGTERM: the trials checkpoint" "$T/array/slurm/shard-$victim.log" || say "task $victim saw no SIGTERM"
+grep -q "SIGUSR1: the time limit is near" "$T/array/slurm/shard-$usr1.log" || say "task $usr1 saw no SIGUSR1"
+for k in $victim $usr1; do
+  grep -q "shard $k/4.*start 1" "$T/array/slurm/shard-$k.log" || say "task $k did not start a second time"
+  grep -q "shard $k: fdpi suite run exited 143" "$T/array/slurm/shard-$k.log" || say "task $k's trials were not stopped by SIGTERM"
+done
+grep -q "^resume" "$vtrial/log.txt" || say "the requeued trial was not resumed from its checkpoint"
+grep -q "^resume" "$utrial/log.txt" || say "the trial of the task warned of its time limit was not resumed"
 "$F" suite status "$T/array" > "$T/status.txt" || say "suite status"
 cat "$T/status.txt"
 grep -Eq "^all +18 +0 +0 +0 +0$|^all +6 +0 +0 +0 +0$" "$T/status.txt" || say "suite status: not every trial finished"
