@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 
 #include "suite/args.hpp"
@@ -231,7 +232,12 @@ int cmd_regress(const std::vector<std::string>& argv) {
     j["campaign"] = campaign;
     j["normaliser"] = normaliser;
     j["tolerance"] = {{"return", tol("return", old, 0.1)}, {"cost", tol("cost", old, 0.1)}};
-    j["commit"] = commit();
+    std::set<std::string> ran_by;  // the commits that ran the trials (not the one writing this file)
+    for (const TrialRecord& t : store.trials())
+      if (t.status == "finished") ran_by.insert(t.commit);
+    std::string commits;
+    for (const auto& c : ran_by) commits += (commits.empty() ? "" : " ") + c;
+    j["commit"] = commits;
     j["platform"] = numeric_platform();
     j["created"] = utc_now();
     j["scores"] = nlohmann::ordered_json::array();
