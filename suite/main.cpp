@@ -30,14 +30,23 @@ commands:
   run --resume DIR                  continue an interrupted trial from its newest checkpoint
   status DIR...                     each run folder's state (running, interrupted, finished,
                                     failed) and its progress rows
-  suite list | show NAME | run NAME [--out DIR] [--jobs N] [--rerun] [--retry-failed]
+  suite list | show NAME | run NAME [--out DIR] [--jobs N] [--shard I/N] [--rerun] [--retry-failed]
   suite import DIR... --store FILE  campaigns of data/suites/ (or a .toml file): the trials,
                                     a core-hour estimate, running them side by side
+                                    (--shard: one part of N, balanced by estimated cost)
+  suite slurm NAME --out DIR [--shards N] [--partition P] [--time T] [--cpus C] [--max-parallel K]
+                                    an sbatch script running the campaign as a job array
+  suite merge DIR... [--out FILE]   the shard stores (results.shard-*.db) into one results.db
+  suite status DIR [--shards N] [--all]
+                                    every trial's state and owning shard; what to resubmit
   report DIR [--normaliser ALGO] [--safety-gym] [--bootstrap N]
                                     a campaign folder's tables, normalised scores, figures
   regress DIR --reference FILE [--update] [--tolerance-return T] [--tolerance-cost T]
                                     a campaign's cost/return against a reference (exit 1
                                     when a regression is shown; --update rewrites it)
+  regress DIR --golden FILE [--update]
+                                    every progress row against the golden rows of this
+                                    numeric platform, bit for bit (exit 1 when one moved)
   analyze random-walk [--p LIST] [--L LIST] [--samples N] [--gamma LIST] [--K LIST] [--csv FILE]
                                     the paper's Appendix A.3 walk beside its closed forms
   analyze feasibility DIR [--states N] [--deterministic] [--tail T] [--out DIR]

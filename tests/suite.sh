@@ -95,6 +95,48 @@ PY
 [ $? -eq 1 ] && grep -q "MOVED   ppo-lag SafetyPointCircle1-v0 s0: row 2 (TotalEnvSteps 2000): Metrics/EpRet" "$tmp/gold2" \
   && grep -q "14 trials bit for bit the same, 1 moved" "$tmp/gold2" || { say "golden: the planted change was not caught"; cat "$tmp/gold2"; }
 
+# shards: smoke as 3 shards (run one after another here), merged, reports the same as in one go
+for i in 0 1 2; do
+  "$F" suite run smoke --out "$tmp/sh" --shard $i/3 > "$tmp/sh$i" 2>&1 || { say "shard $i/3"; cat "$tmp/sh$i"; }
+done
+n=$(cat "$tmp"/sh0 "$tmp"/sh1 "$tmp"/sh2 | grep -c "^done ")
+[ "$n" -eq 15 ] || say "3 shards ran $n trials, not 15"
+"$F" suite status "$tmp/sh" > "$tmp/shstat" 2>&1 || say "suite status"
+grep -Eq "^all +15 +0 +0 +0 +0$" "$tmp/shstat" || { say "suite status: not 15 finished"; cat "$tmp/shstat"; }
+"$F" suite merge "$tmp/sh" > "$tmp/merge" 2>&1 || { say "suite merge"; cat "$tmp/merge"; }
+grep -q "merged 3 stores into .*: 15 trials" "$tmp/merge" || { say "suite merge: not 15 trials"; cat "$tmp/merge"; }
+"$F" report "$tmp/sh" > /dev/null 2>&1 || say "report of the merged shards"
+for f in table2.csv normalised.md; do cmp -s "$tmp/c/$f" "$tmp/sh/$f" || say "merged shards: $f differs from the one-go campaign"; done
+# a shard store whose copy of a trial has other results: the merge refuses, naming both
+cp "$tmp/sh/results.shard-0-of-3.db" "$tmp/other.db"
+python3 - "$tmp/other.db" <<'PY'
+import sqlite3, sys
+db = sqlite3.connect(sys.argv[1])
+db.execute("UPDATE evals SET metrics = replace(metrics, '\"Metrics/EpCost\":', '\"Metrics/EpCost\":1') WHERE row = 0")
+db.commit()
+PY
+"$F" suite merge "$tmp/sh" "$tmp/other.db" --out "$tmp/m2.db" > "$tmp/merge2" 2>&1
+[ $? -eq 1 ] && grep -q "finished with different results in .*results.db and .*other.db: row 0" "$tmp/merge2" && [ ! -e "$tmp/m2.db" ] ||
+  { say "suite merge: a conflict was not refused"; cat "$tmp/merge2"; }
+# a fresh partition of work left: one trial's folder gone, status names its shard and the resubmit line
+rm -rf "$tmp"/sh/ppo-SafetyPointCircle1-v0-s0-*
+"$F" suite status "$tmp/sh" > "$tmp/shstat2" 2>&1
+grep -Eq "^[0-2]/3 +missing +ppo " "$tmp/shstat2" && grep -q "sbatch --array=" "$tmp/shstat2" || { say "suite status: the missing trial"; cat "$tmp/shstat2"; }
+"$F" suite run smoke --out "$tmp/sh" --shard 3/3 > "$tmp/bad3" 2>&1
+[ $? -eq 2 ] && grep -q "below N" "$tmp/bad3" || { say "--shard 3/3 not refused"; cat "$tmp/bad3"; }
+SLURM_ARRAY_TASK_ID=1 SLURM_ARRAY_TASK_COUNT=3 "$F" suite run smoke --out "$tmp/sh" > "$tmp/slurmenv" 2>&1
+grep -q "shard 1/3 from the Slurm array task 1" "$tmp/slurmenv" || { say "the Slurm array variables were not used"; cat "$tmp/slurmenv"; }
+# suite slurm: the job array script
+"$F" suite slurm smoke --out "$tmp/sl" --shards 3 --cpus 2 --time 2:00:00 --max-parallel 2 > "$tmp/sl.txt" 2>&1 || { say "suite slurm"; cat "$tmp/sl.txt"; }
+sb="$tmp/sl/slurm/smoke.sbatch"
+for want in "^#SBATCH --array=0-2%2$" "^#SBATCH --cpus-per-task=2$" "^#SBATCH --time=2:00:00$" "^#SBATCH --requeue$" \
+  "^#SBATCH --signal=B:USR1@300$" "^OUT=$tmp/sl$" 'suite run "$OUT/campaign.toml" --out "$OUT" --shard "${SLURM_ARRAY_TASK_ID}/3" --jobs 2 &$' "scontrol requeue"; do
+  grep -q -- "$want" "$sb" || say "the sbatch script lacks $want"
+done
+bash -n "$sb" || say "the sbatch script is not valid bash"
+"$F" suite slurm smoke --out "$tmp/sl" --time soon > "$tmp/sl2" 2>&1
+[ $? -eq 2 ] && grep -q "must be a Slurm time" "$tmp/sl2" || { say "a bad --time was not refused"; cat "$tmp/sl2"; }
+
 # bad campaign files
 printf 'name = "x"\nalgos = ["ppo"]\nenvs = ["SafetyPointGoal1-v0"]\nseeds = 1\nsteps = 10\nwidth = 3\n' > "$tmp/bad.toml"
 "$F" suite show "$tmp/bad.toml" > "$tmp/bad" 2>&1

@@ -167,7 +167,9 @@ Settings small(const std::string& algo) {
 void check_resume(const std::string& algo, const std::string& env, const Settings& s, std::vector<int> stops) {
   CAPTURE(algo);
   CAPTURE(env);
-  const Result full = run_segments(algo, env, s, {}, fresh_dir(algo + "_full"));
+  const fs::path full_dir = fresh_dir(algo + "_full");
+  const Result full = run_segments(algo, env, s, {}, full_dir);
+  fs::remove_all(full_dir);
   REQUIRE(full.safe_points > stops.back());
   const fs::path dir = fresh_dir(algo + "_seg");
   const Result seg = run_segments(algo, env, s, stops, dir);
