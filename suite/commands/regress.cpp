@@ -267,14 +267,16 @@ int cmd_regress(const std::vector<std::string>& argv) {
   }
   const std::string normaliser = j.value("normaliser", std::string("ppo"));
   const double tr = tol("return", j, 0.1), tc = tol("cost", j, 0.1);
-  const int boot = int(args.integer("bootstrap", 4000, 100, 1000000));
+  // the family-wise intervals reach far into the tails (0.25 % each side for 5 algorithms)
+  const int boot = int(args.integer("bootstrap", 20000, 100, 1000000));
   const RegressResult r = regress(cur, ref, normaliser, tr, tc, boot, 0);
   std::printf("regression check of %s against %s (reference commit %s; normalised by the reference's %s means; "
-              "tolerance return %g, cost %g; %d bootstrap resamples)\n",
+              "tolerance return %g, cost %g; %d bootstrap resamples; family-wise 95 %% intervals: each at %.2f %% "
+              "for %d comparisons)\n",
               dir.c_str(), ref_path.c_str(), j.value("commit", std::string("?")).c_str(), normaliser.c_str(), tr, tc,
-              boot);
-  std::printf("%-16s %9s %9s %28s | %9s %9s %28s  %s\n", "algorithm", "ref ret", "ret", "diff [95% CI]", "ref cost",
-              "cost", "diff [95% CI]", "verdict");
+              boot, 100 * r.level, r.comparisons);
+  std::printf("%-16s %9s %9s %28s | %9s %9s %28s  %s\n", "algorithm", "ref ret", "ret", "diff [FW 95% CI]", "ref cost",
+              "cost", "diff [FW 95% CI]", "verdict");
   for (const auto& l : r.lines) {
     char a[64], b[64];
     std::snprintf(a, sizeof a, "%+.3f [%+.3f, %+.3f]", l.d_ret, l.d_ret_lo, l.d_ret_hi);

@@ -32,6 +32,11 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
     if (k.first == normaliser) yard[k.second] = {c.ret, c.cost};
   std::set<std::string> algos;
   for (const auto& [k, c] : ref) algos.insert(k.first);
+  // Bonferroni: m = 2 comparisons (return, cost) per algorithm, each interval at 1 − 0.05/m, so
+  // that all of them hold together with 95 % probability (a family-wise false alarm ≤ 5 %)
+  out.comparisons = 2 * int(algos.size());
+  const double tail = 0.025 / double(std::max(1, out.comparisons));
+  out.level = 1 - 2 * tail;
   sim::Rng rng(seed);
   for (const std::string& algo : algos) {
     // the envs both sides hold for this algorithm
@@ -93,8 +98,8 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
       dr.push_back(r1 - r0);
       dc.push_back(c1 - c0);
     }
-    L.d_ret_lo = pct(dr, 0.025), L.d_ret_hi = pct(dr, 0.975);
-    L.d_cost_lo = pct(dc, 0.025), L.d_cost_hi = pct(dc, 0.975);
+    L.d_ret_lo = pct(dr, tail), L.d_ret_hi = pct(dr, 1 - tail);
+    L.d_cost_lo = pct(dc, tail), L.d_cost_hi = pct(dc, 1 - tail);
     L.ret_drop = L.d_ret_hi < -tol_ret;
     L.cost_rise = L.d_cost_lo > tol_cost;
     out.failed = out.failed || L.ret_drop || L.cost_rise;

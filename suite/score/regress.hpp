@@ -1,9 +1,12 @@
 // Cost/return regression of a campaign against a committed reference (per-seed scores).
 // Both sides are normalised by one fixed yardstick, the reference's normaliser (PPO) means per
 // env; per algorithm the aggregate (mean over envs) of the current campaign minus the
-// reference's, with a stratified-bootstrap 95 % CI (seeds resampled within every (algorithm,
-// env) cell of each side). A regression: the CI lies wholly below −tolerance for the return,
-// or wholly above +tolerance for the cost. Per-env moves beyond both CIs are warnings.
+// reference's, with a stratified-bootstrap CI (seeds resampled within every (algorithm, env)
+// cell of each side). A regression: the CI lies wholly below −tolerance for the return, or
+// wholly above +tolerance for the cost. The CIs are family-wise 95 % (Bonferroni over the
+// m = 2 × algorithms comparisons, each interval at 1 − 0.05/m), so that the unchanged code on
+// other seeds raises a false alarm with at most about 5 % probability however many algorithms
+// the campaign has. Per-env moves beyond both per-cell CIs are warnings.
 #pragma once
 #include <string>
 #include <vector>
@@ -23,6 +26,8 @@ struct RegressResult {
   std::vector<RegressLine> lines;
   std::vector<std::string> warnings;  // per-env moves, missing cells
   bool failed = false;
+  int comparisons = 0;  // m: return and cost per algorithm
+  double level = 0;     // each interval's coverage, 1 − 0.05/m
 };
 
 RegressResult regress(const std::vector<TrialScore>& current, const std::vector<TrialScore>& reference,

@@ -265,3 +265,21 @@ TEST_CASE("regress: no false alarm on fresh seeds; a return drop and a cost rise
   CHECK(std::any_of(miss.warnings.begin(), miss.warnings.end(),
                     [](const std::string& w) { return w.find("x on e2: in the reference, not in this campaign") == 0; }));
 }
+
+TEST_CASE("regress: the family-wise intervals hold the false-alarm rate near 5 % on unchanged code") {
+  // m = 4 comparisons (ppo and x, return and cost): each interval at 1 - 0.05/4 = 98.75 %
+  const auto ref = campaign(1, 8, 2);
+  const RegressResult one = regress(campaign(2, 8, 2), ref, "ppo", 0.1, 0.1, 500, 0);
+  CHECK(one.comparisons == 4);
+  CHECK(one.level == doctest::Approx(0.9875));
+  // 300 pairs of campaigns of the unchanged algorithms on fresh seeds, tolerance 0 (the bare test):
+  // the share with any alarm is the family-wise false-alarm rate. The percentile bootstrap
+  // of 10-seed means is somewhat narrow (its intervals miss a little more than nominal), so
+  // the bound is 10 %, not 5 % (measured: 17 of 300; per-comparison 95 % intervals gave 44 of 300).
+  int alarms = 0;
+  const int runs = 300;
+  for (int k = 0; k < runs; ++k)
+    alarms += regress(campaign(100 + k, 8, 2), campaign(1000 + k, 8, 2), "ppo", 0, 0, 1000, uint64_t(k)).failed;
+  MESSAGE("family-wise false alarms: " << alarms << " of " << runs);
+  CHECK(alarms <= runs / 10);
+}
