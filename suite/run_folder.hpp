@@ -18,6 +18,9 @@ nlohmann::json read_json(const std::filesystem::path& p);
 // a float widened, as most metrics are, prints as the float's shortest form); nan, inf, -inf
 std::string exact(double v);
 
+// now, UTC, as 2026-12-15T08:11:31Z (status.json, resumes.log, references)
+std::string utc_now();
+
 struct RunInfo {
   std::string algo, env, commit;
   uint64_t seed = 0;

@@ -89,11 +89,17 @@ for p in j["platforms"].values():
     cells = rows[2].split(",")
     cells[2] = repr(float(cells[2]) + 2**-40)   # Metrics/EpRet, one tiny step off
     rows[2] = ",".join(cells)
+    rows = p["trials"]["ppo SafetyPointCircle1-v0 s0"]["rows"]   # six cells of one row: four shown, "2 more"
+    cells = rows[1].split(",")
+    for i in range(2, 8):
+        cells[i] = repr(float(cells[i]) + 1)
+    rows[1] = ",".join(cells)
 json.dump(j, open(sys.argv[1], "w"))
 PY
 "$F" regress "$tmp/c" --golden "$tmp/gold.json" > "$tmp/gold2" 2>&1
 [ $? -eq 1 ] && grep -q "MOVED   ppo-lag SafetyPointCircle1-v0 s0: row 2 (TotalEnvSteps 2000): Metrics/EpRet" "$tmp/gold2" \
-  && grep -q "14 trials bit for bit the same, 1 moved" "$tmp/gold2" || { say "golden: the planted change was not caught"; cat "$tmp/gold2"; }
+  && grep -q "MOVED   ppo SafetyPointCircle1-v0 s0: row 1 .* and 2 more columns$" "$tmp/gold2" \
+  && grep -q "13 trials bit for bit the same, 2 moved" "$tmp/gold2" || { say "golden: the planted changes were not caught"; cat "$tmp/gold2"; }
 
 # shards: smoke as 3 shards (run one after another here), merged, reports the same as in one go
 for i in 0 1 2; do

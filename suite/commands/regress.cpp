@@ -32,12 +32,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string utc_now() {
-  const std::time_t now = std::time(nullptr);
-  char b[32];
-  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  return b;
-}
 
 std::vector<std::string> split_csv(const std::string& line) {
   std::vector<std::string> out;
@@ -94,7 +88,7 @@ std::string first_difference(const std::vector<std::string>& want, const std::ve
     for (size_t i = 0; i < head.size() && i < a.size() && i < b.size(); ++i) {
       if (a[i] == b[i]) continue;
       ++moved;
-      if (shown++ < 4) d += " " + head[i] + " " + a[i] + " -> " + b[i] + ";";
+      if (shown < 4) d += " " + head[i] + " " + a[i] + " -> " + b[i] + ";", ++shown;
     }
     if (moved > shown) d += " and " + std::to_string(moved - shown) + " more columns";
     return d;

@@ -64,12 +64,6 @@ std::string host_name() {
   return h;
 }
 
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
 
 // status.json, written atomically: status, message, pid, host, start time, last update
 struct Status {
