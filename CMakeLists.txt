@@ -75,7 +75,11 @@ add_library(fdpi_rl STATIC ${FDPI_RL_SOURCES})
 target_include_directories(fdpi_rl PUBLIC ${CMAKE_SOURCE_DIR})
 # zlib (Debian's static libz.a): the checkpoints' CRC-32
 find_library(FDPI_Z_LIB NAMES libz.a z REQUIRED)
-target_link_libraries(fdpi_rl PUBLIC fdpi_sim Eigen3::Eigen ${FDPI_Z_LIB})
+# libxsmm (Debian's static libxsmm.a): the networks' GEMM kernels (rl/nn/gemm.cpp);
+# libxsmmnoblas.a stands in for the BLAS it would otherwise call on shapes it cannot JIT
+find_library(FDPI_XSMM_LIB NAMES libxsmm.a REQUIRED)
+find_library(FDPI_XSMM_NOBLAS_LIB NAMES libxsmmnoblas.a REQUIRED)
+target_link_libraries(fdpi_rl PUBLIC fdpi_sim Eigen3::Eigen ${FDPI_Z_LIB} ${FDPI_XSMM_LIB} ${FDPI_XSMM_NOBLAS_LIB} pthread rt dl m)
 # GEMM packing buffers up to 1 MiB on the stack (Eigen's default limit, 128 KiB, sends the
 # 2×256 shapes to malloc on every product); one value for every translation unit
 target_compile_definitions(fdpi_rl PUBLIC EIGEN_STACK_ALLOCATION_LIMIT=1048576)

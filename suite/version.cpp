@@ -1,3 +1,4 @@
+#include "rl/nn/gemm.hpp"
 #include "suite/version.hpp"
 
 #include "fdpi_commit.hpp"
@@ -64,6 +65,8 @@ std::string numeric_platform() {
 #endif
       nullptr};
   for (const char* const* e = ext; *e; ++e) s += std::string(" ") + *e;
+  // and the networks' GEMM kernels: libxsmm generates them at run time for the CPU it finds
+  s += std::string(" gemm:libxsmm-") + rl::nn::gemm::target_arch();
   return s;
 }
 

@@ -112,8 +112,9 @@ check run-fcsrl-bad 2 "$FDPI" run --algo fcsrl --env SafetyPointGoal1-v0 --set u
 expect run-fcsrl-bad "unroll' = 0 is out of range"
 check run-fcsrl-repeat 2 "$FDPI" run --algo fcsrl --env SafetyPointGoal1-v0 --set action_repeat=0 --out "$tmp/f4"
 expect run-fcsrl-repeat "action_repeat"
+# (buckets up to symexp(1000) = inf: the encoder loss overflows at the first update)
 check run-fcsrl-nan 3 "$FDPI" run --algo fcsrl --env SafetyPointGoal1-v0 --steps 20000 --out "$tmp/f5" $fsmall \
-  --set feas_coef=1e30
+  --set bucket_high=1000
 expect run-fcsrl-nan "is not finite"
 grep -q '"status": "failed"' "$tmp/f5/status.json" || { echo "FAIL run-fcsrl-nan: not marked failed"; fail=1; }
 # settings out of range, requests that cannot fit in memory, folders that cannot be written

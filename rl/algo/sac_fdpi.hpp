@@ -116,13 +116,18 @@ class SacFdpi : public OffPolicyAlgorithm<S> {
   }
 
   // L_πd at noise eps_d (dual sample) and eps_p (the updated primal's sample); with grad,
-  // fills π_d's gradients. kdp/kpd receive the two KL estimates.
+  // fills π_d's gradients. kdp/kpd receive the two KL estimates. reuse_head: the primal
+  // policy's last forward is its head at b.x with the current parameters.
   double dual_policy_loss(const Batch<S>& b, const Mat<S>& eps_d, const Mat<S>& eps_p, bool grad, double& kdp,
-                          double& kpd) {
+                          double& kpd, bool reuse_head = false) {
     const Eigen::Index B = b.size();
     const S inv = S(1.0 / B), l3 = S(lam3_.value), l4 = S(lam4_.value);
-    // the updated primal policy: its sample z_p, and its head at x (the same x as π_d)
-    k().pi().sample(b.x, eps_p);
+    // the updated primal policy: its sample z_p, and its head at x (the same x as π_d);
+    // after the adaptive step the head at x is already there (not computed twice)
+    if (reuse_head)
+      k().pi().resample(eps_p);
+    else
+      k().pi().sample(b.x, eps_p);
     zp_ = k().pi().pre_tanh();
     mup_ = k().pi().mean();
     lsp_ = k().pi().log_std();
@@ -183,7 +188,7 @@ class SacFdpi : public OffPolicyAlgorithm<S> {
     k().noise(eps_d_, b.size());
     k().noise(eps_p_, b.size());
     double kdp = 0, kpd = 0;
-    const double lpd = dual_policy_loss(b, eps_d_, eps_p_, true, kdp, kpd);
+    const double lpd = dual_policy_loss(b, eps_d_, eps_p_, true, kdp, kpd, primal_.policy_head_at_batch());
     pd_opt_.step(pd_.net().params().data(), pd_.net().grads().data());
     // multipliers (eq. 13)
     if (paper_) {

@@ -96,10 +96,13 @@ class SacFpi : public OffPolicyAlgorithm<S> {
     const Eigen::Index B = b.size();
     k_.noise(eps2_, B);
     k_.pi().sample(b.x, eps2_);
-    const Mat<S>& ya = g1_.forward(b.x, k_.pi().action());
-    gnew_ = ya.col(0);
-    const Mat<S>& yb = g2_.forward(b.x, k_.pi().action());
-    for (Eigen::Index i = 0; i < B; ++i) gnew_(i) = std::max(gnew_(i), yb(i, 0));
+    head_at_batch_ = true;
+    const Mat<S>* y[2];
+    nn::Critic<S>* g[2] = {&g1_, &g2_};
+#pragma omp parallel for schedule(static) num_threads(k_.threads()) if (k_.threads() > 1)
+    for (int j = 0; j < 2; ++j) y[j] = &g[j]->forward(b.x, k_.pi().action());
+    gnew_ = y[0]->col(0);
+    for (Eigen::Index i = 0; i < B; ++i) gnew_(i) = std::max(gnew_(i), (*y[1])(i, 0));
     auto lrelu = [](double x) { return x > 0 ? x : 0.01 * x; };
     const double e = eps_g_, cg = std::exp(log_cg_.value);
     double n_fea = 0, n_cross = 0, s_cross = 0, n_cri = 0, s_cri = 0, n_inf = 0, s_inf = 0;
@@ -122,6 +125,7 @@ class SacFpi : public OffPolicyAlgorithm<S> {
 
   // one primal update with optional weights w (SAC-FDPI: w_p = exp(L_d))
   void primal_update(const Batch<S>& b, const Vec<S>* w, Metrics& m, bool two_region) {
+    head_at_batch_ = false;
     k_.noise(eps_next_, b.size());
     targets(b, eps_next_);
     nn::Critic<S>* cs[6] = {&q1_, &q2_, &g1_, &g2_, &r1_, &r2_};
@@ -202,6 +206,9 @@ class SacFpi : public OffPolicyAlgorithm<S> {
   nn::ScalarParam& lambda2() { return lam2_; }
   nn::ScalarParam& log_cg() { return log_cg_; }
   const Vec<S>& target_g() const { return yg_; }
+  // true when the policy's last forward was the updated policy at this update's batch
+  // (the adaptive step's sample), so a caller can resample it instead of recomputing it
+  bool policy_head_at_batch() const { return head_at_batch_; }
 
  private:
   SacCommon<S> k_;
@@ -209,6 +216,7 @@ class SacFpi : public OffPolicyAlgorithm<S> {
   nn::ScalarParam log_cg_, lam1_, lam2_;
   double eps_g_, gamma_c_;
   double fea_ratio_ = 0, g_twin_gap_ = 0;
+  bool head_at_batch_ = false;
   Vec<S> yq_, yg_, yr_, fea_, cri_, gold_, gnew_;
   Mat<S> eps_, eps2_, eps_next_;
 };

@@ -23,9 +23,15 @@ class Adam {
   Adam(size_t n, AdamConfig cfg = {}) : cfg_(cfg), m_(Arr::Zero(Eigen::Index(n))), v_(Arr::Zero(Eigen::Index(n))) {}
 
   // global L2 norm of g
+  // (eight partial sums, i mod 8, added in a fixed order: independent chains the compiler
+  // can vectorise, where one chain waits an add latency per element)
   static double global_norm(const Scalar* g, size_t n) {
-    double s = 0;
-    for (size_t i = 0; i < n; ++i) s += double(g[i]) * double(g[i]);
+    double part[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8)
+      for (int j = 0; j < 8; ++j) part[j] += double(g[i + j]) * double(g[i + j]);
+    for (; i < n; ++i) part[i % 8] += double(g[i]) * double(g[i]);
+    const double s = ((part[0] + part[1]) + (part[2] + part[3])) + ((part[4] + part[5]) + (part[6] + part[7]));
     return std::sqrt(s);
   }
 
@@ -41,11 +47,16 @@ class Adam {
     const double bc1 = 1 - std::pow(cfg_.beta1, double(t_)), bc2 = 1 - std::pow(cfg_.beta2, double(t_));
     const Scalar lr_t = Scalar(cfg_.lr * std::sqrt(bc2) / bc1), eps_t = Scalar(cfg_.eps * std::sqrt(bc2));
     const Scalar b1 = Scalar(cfg_.beta1), b2 = Scalar(cfg_.beta2), sc = Scalar(scale);
-    Eigen::Map<const Arr> G(g, n);
-    Eigen::Map<Arr> P(p, n);
-    m_ = b1 * m_ + (Scalar(1) - b1) * sc * G;
-    v_ = b2 * v_ + (Scalar(1) - b2) * (sc * G).square();
-    P -= lr_t * m_ / (v_.sqrt() + eps_t);
+    const Scalar c1 = (Scalar(1) - b1) * sc, c2 = Scalar(1) - b2;
+    Scalar* m = m_.data();
+    Scalar* v = v_.data();
+#pragma omp simd
+    for (Eigen::Index i = 0; i < n; ++i) {  // one pass over the group
+      const Scalar gi = sc * g[i];
+      m[i] = b1 * m[i] + c1 * g[i];
+      v[i] = b2 * v[i] + c2 * (gi * gi);
+      p[i] -= lr_t * m[i] / (std::sqrt(v[i]) + eps_t);
+    }
     return norm;
   }
 

@@ -40,6 +40,7 @@ class LnMlp {
     }
     params_.assign(n, S(0));
     grads_.assign(n, S(0));
+    wt_.assign(n, S(0));  // Wᵀ of each layer at its weights' offset (backward passes)
   }
 
   int layers() const { return int(sizes_.size()) - 1; }
@@ -86,9 +87,7 @@ class LnMlp {
     for (int l = 0; l < L; ++l) {
       const Mat<S>& in = l == 0 ? w.x : w.h[l - 1];
       Mat<S>& z = w.z[l];
-      z.resize(X.rows(), sizes_[l + 1]);
-      z.noalias() = in * W(l);
-      g_gemm_flops += 2.0 * double(X.rows()) * sizes_[l] * sizes_[l + 1];
+      linear::forward(in, &params_[w_off_[l]], sizes_[l + 1], z);
       if (l + 1 == L) {
         if (out_bias_) z.rowwise() += bias();
         break;
@@ -147,15 +146,12 @@ class LnMlp {
         dbias() += d.colwise().sum();
       }
       const Mat<S>& in = l == 0 ? w.x : w.h[l - 1];
-      if (params) {
-        dW(l).noalias() += in.transpose() * d;
-        g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
-      }
+      if (params) linear::grad_w(in, d, &grads_[w_off_[l]]);
       if (l > 0 || dX) {
-        Mat<S>& next = l > 0 ? w.delta[l - 1] : *dX;
-        next.resize(d.rows(), sizes_[l]);
-        next.noalias() = d * W(l).transpose();
-        g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
+        // Wᵀ copied from the current weights (libxsmm reads no transposed first operand)
+        S* wt = &wt_[w_off_[l]];
+        gemm::transpose(sizes_[l], sizes_[l + 1], &params_[w_off_[l]], sizes_[l + 1], wt, sizes_[l]);
+        linear::grad_x(d, wt, sizes_[l], sizes_[l], l > 0 ? w.delta[l - 1] : *dX);
       }
     }
   }
@@ -194,7 +190,7 @@ class LnMlp {
   std::vector<int> sizes_;
   bool out_bias_;
   std::vector<size_t> w_off_, a_off_;
-  ParamVec<S> params_, grads_;
+  ParamVec<S> params_, grads_, wt_;
   std::vector<Work> work_;
 };
 

@@ -1,5 +1,6 @@
-// Multi-layer perceptron on Eigen, batch-major (one row per sample), with explicit
-// forward and backward passes. ReLU (spec algorithms §11) or tanh (OmniSafe's on-policy
+// Multi-layer perceptron, batch-major (one row per sample), with explicit forward and
+// backward passes: Eigen matrices for the workspaces, the GEMM engine (rl/nn/gemm.hpp,
+// libxsmm) for the products. ReLU (spec algorithms §11) or tanh (OmniSafe's on-policy
 // networks, §2.3) on hidden layers, linear output.
 //
 // All parameters live in one contiguous vector (weights then bias, layer by layer), and
@@ -14,6 +15,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "rl/nn/gemm.hpp"
 #include "sim/core/rng.hpp"
 #include "sim/core/state_io.hpp"
 
@@ -36,6 +38,34 @@ inline std::atomic<double> g_gemm_flops{0.0};
 
 enum class Activation { ReLU, Tanh };
 
+// The three products of a linear layer on the GEMM engine (rl/nn/gemm.hpp), on row-major
+// Eigen workspaces; W is in×out row-major, Wt its transpose (out×in, row stride ldwt).
+namespace linear {
+// z = in·W
+template <typename S>
+void forward(const Mat<S>& in, const S* W, int out, Mat<S>& z) {
+  const int rows = int(in.rows()), k = int(in.cols());
+  z.resize(rows, out);
+  gemm::nn(rows, out, k, in.data(), k, W, out, z.data(), out, false);
+  g_gemm_flops += 2.0 * double(rows) * k * out;
+}
+// dW += inᵀ·d
+template <typename S>
+void grad_w(const Mat<S>& in, const Mat<S>& d, S* dW) {
+  const int rows = int(in.rows()), k = int(in.cols()), out = int(d.cols());
+  gemm::tn(k, out, rows, in.data(), k, d.data(), out, dW, out, true);
+  g_gemm_flops += 2.0 * double(rows) * k * out;
+}
+// dx = d·Wᵀ for the `width` input columns whose transposed weights start at Wt
+template <typename S>
+void grad_x(const Mat<S>& d, const S* Wt, int ldwt, int width, Mat<S>& dx) {
+  const int rows = int(d.rows()), out = int(d.cols());
+  dx.resize(rows, width);
+  gemm::nn(rows, width, out, d.data(), out, Wt, ldwt, dx.data(), width, false);
+  g_gemm_flops += 2.0 * double(rows) * width * out;
+}
+}  // namespace linear
+
 template <typename Scalar>
 class Mlp {
  public:
@@ -53,6 +83,7 @@ class Mlp {
     }
     params_.assign(n, Scalar(0));
     grads_.assign(n, Scalar(0));
+    wt_.assign(n, Scalar(0));  // Wᵀ of each layer at its weights' offset (backward passes)
   }
 
   int layers() const { return int(sizes_.size()) - 1; }
@@ -107,15 +138,12 @@ class Mlp {
     w.x = X;
     for (int l = 0; l < layers(); ++l) {
       const Mat<Scalar>& in = l == 0 ? w.x : w.h[l - 1];
-      w.z[l].resize(X.rows(), sizes_[l + 1]);
-      w.z[l].noalias() = in * W(l);
-      g_gemm_flops += 2.0 * double(X.rows()) * sizes_[l] * sizes_[l + 1];
-      w.z[l].rowwise() += b(l);
-      if (l + 1 < layers()) {
-        if (act_ == Activation::ReLU)
-          w.h[l] = w.z[l].cwiseMax(Scalar(0));
-        else
-          w.h[l] = w.z[l].array().tanh().matrix();
+      if (l + 1 < layers()) {  // hidden: h = f(x·W + b) in place (f' needs only h)
+        linear::forward(in, &params_[w_offset_[l]], sizes_[l + 1], w.h[l]);
+        bias_act(l, w.h[l]);
+      } else {
+        linear::forward(in, &params_[w_offset_[l]], sizes_[l + 1], w.z[l]);
+        w.z[l].rowwise() += b(l);
       }
     }
     return w.z.back();
@@ -131,20 +159,11 @@ class Mlp {
       Mat<Scalar>& d = w.delta[l];
       if (l + 1 < L) activation_grad(l, d);
       const Mat<Scalar>& in = l == 0 ? w.x : w.h[l - 1];
-      dW(l).noalias() += in.transpose() * d;
-      g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
+      linear::grad_w(in, d, &grads_[w_offset_[l]]);
       db(l) += d.colwise().sum();
-      if (l > 0) {
-        w.delta[l - 1].resize(d.rows(), sizes_[l]);
-        w.delta[l - 1].noalias() = d * W(l).transpose();
-        g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
-      }
+      if (l > 0) linear::grad_x(d, transposed(l, 0), sizes_[l], sizes_[l], w.delta[l - 1]);
     }
-    if (dX) {
-      dX->resize(G.rows(), in_dim());
-      dX->noalias() = w.delta[0] * W(0).transpose();
-      g_gemm_flops += 2.0 * double(G.rows()) * sizes_[0] * sizes_[1];
-    }
+    if (dX) linear::grad_x(w.delta[0], transposed(0, 0), sizes_[0], in_dim(), *dX);
   }
 
   // dL/dX[:, first:] only, for the last forward's batch; no parameter gradients (a network
@@ -156,16 +175,11 @@ class Mlp {
     for (int l = L - 1; l > 0; --l) {
       Mat<Scalar>& d = w.delta[l];
       if (l + 1 < L) activation_grad(l, d);
-      w.delta[l - 1].resize(d.rows(), sizes_[l]);
-      w.delta[l - 1].noalias() = d * W(l).transpose();
-      g_gemm_flops += 2.0 * double(d.rows()) * sizes_[l] * sizes_[l + 1];
+      linear::grad_x(d, transposed(l, 0), sizes_[l], sizes_[l], w.delta[l - 1]);
     }
     Mat<Scalar>& d0 = w.delta[0];
     if (L > 1) activation_grad(0, d0);
-    const int k = in_dim() - first;
-    dX.resize(G.rows(), k);
-    dX.noalias() = d0 * W(0).bottomRows(k).transpose();
-    g_gemm_flops += 2.0 * double(G.rows()) * k * sizes_[1];
+    linear::grad_x(d0, transposed(0, first), in_dim(), in_dim() - first, dX);
   }
 
   // forward-mode derivative for the last forward's batch: out = (∂Y/∂θ)·dtheta, with the
@@ -175,14 +189,15 @@ class Mlp {
     Work& w = work_[cur_];
     for (int l = 0; l < L; ++l) {
       const Mat<Scalar>& in = l == 0 ? w.x : w.h[l - 1];
-      Eigen::Map<const Mat<Scalar>> dW(dtheta + w_offset_[l], sizes_[l], sizes_[l + 1]);
       Eigen::Map<const Eigen::Matrix<Scalar, 1, Eigen::Dynamic>> db(dtheta + b_offset_[l], sizes_[l + 1]);
       Mat<Scalar>& jz = w.jz[l];
-      jz.resize(in.rows(), sizes_[l + 1]);
-      jz.noalias() = in * dW;
-      if (l > 0) jz.noalias() += w.jh[l - 1] * W(l);
+      linear::forward(in, dtheta + w_offset_[l], sizes_[l + 1], jz);  // x·dW
+      if (l > 0) {  // + dh·W
+        const int rows = int(in.rows()), k = sizes_[l], out = sizes_[l + 1];
+        gemm::nn(rows, out, k, w.jh[l - 1].data(), k, &params_[w_offset_[l]], out, jz.data(), out, true);
+        g_gemm_flops += 2.0 * double(rows) * k * out;
+      }
       jz.rowwise() += db;
-      g_gemm_flops += 2.0 * double(in.rows()) * sizes_[l] * sizes_[l + 1] * (l > 0 ? 2 : 1);
       if (l + 1 < L) {
         w.jh[l] = jz;
         activation_grad(l, w.jh[l]);  // dh = f'(z) ⊙ dz
@@ -195,12 +210,46 @@ class Mlp {
 
  private:
   // d ← d ⊙ f'(z_l): ReLU' = 1[z > 0], tanh' = 1 − tanh²
+  // ReLU' = 1[h > 0] (h = max(z, 0), so h > 0 exactly where z > 0), tanh' = 1 − h².
+  // (plain loops, one pass, vectorised; a masked ReLU' entry is +0 whatever the sign of d)
   void activation_grad(int l, Mat<Scalar>& d) const {
-    const Work& w = work_[cur_];
-    if (act_ == Activation::ReLU)
-      d.array() *= (w.z[l].array() > Scalar(0)).template cast<Scalar>();
-    else
-      d.array() *= Scalar(1) - w.h[l].array().square();
+    const Scalar* h = work_[cur_].h[l].data();
+    Scalar* dd = d.data();
+    const Eigen::Index n = d.size();
+    if (act_ == Activation::ReLU) {
+#pragma omp simd
+      for (Eigen::Index i = 0; i < n; ++i) dd[i] = h[i] > Scalar(0) ? dd[i] : Scalar(0);
+    } else {
+#pragma omp simd
+      for (Eigen::Index i = 0; i < n; ++i) dd[i] *= Scalar(1) - h[i] * h[i];
+    }
+  }
+  // h ← f(h + b), per row, in place
+  void bias_act(int l, Mat<Scalar>& h) const {
+    const int cols = sizes_[l + 1];
+    const Scalar* bb = &params_[b_offset_[l]];
+    for (Eigen::Index r = 0; r < h.rows(); ++r) {
+      Scalar* hr = h.data() + r * cols;
+      if (act_ == Activation::ReLU) {
+#pragma omp simd
+        for (int j = 0; j < cols; ++j) {
+          const Scalar z = hr[j] + bb[j];
+          hr[j] = z > Scalar(0) ? z : Scalar(0);
+        }
+      } else {
+        for (int j = 0; j < cols; ++j) hr[j] = std::tanh(hr[j] + bb[j]);
+      }
+    }
+  }
+
+  // Wᵀ of layer l from input row `first` on (out × (in − first), row stride in), copied from
+  // the current weights: dX needs it and libxsmm reads no transposed first operand. Made at
+  // every backward pass, so it can never be stale (a 256×256 copy: microseconds).
+  const Scalar* transposed(int l, int first) {
+    const int in = sizes_[l], out = sizes_[l + 1];
+    Scalar* wt = &wt_[w_offset_[l]];
+    gemm::transpose(in - first, out, &params_[w_offset_[l] + size_t(first) * out], out, wt + first, in);
+    return wt + first;
   }
 
   // workspaces per batch size: a learner that alternates a few sizes (minibatch, its last
@@ -209,7 +258,7 @@ class Mlp {
   struct Work {
     Eigen::Index rows = -1;
     Mat<Scalar> x;                            // input copy
-    std::vector<Mat<Scalar>> z, h, delta;     // pre-activations, activations, dL/dz
+    std::vector<Mat<Scalar>> z, h, delta;     // output pre-activation (z.back()), activations, dL/dz
     std::vector<Mat<Scalar>> jz, jh;          // jvp: dz, dh per layer
   };
   int slot(Eigen::Index rows) {
@@ -229,7 +278,7 @@ class Mlp {
   std::vector<int> sizes_;
   Activation act_;
   std::vector<size_t> w_offset_, b_offset_;
-  ParamVec<Scalar> params_, grads_;
+  ParamVec<Scalar> params_, grads_, wt_;
   std::vector<Work> work_;
   int cur_ = 0;  // the workspace of the last forward
 };

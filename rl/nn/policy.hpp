@@ -55,8 +55,13 @@ class SquashedGaussianPolicy {
   // reparameterised sample with the given standard-normal noise eps (batch × act_dim)
   void sample(const Eigen::Ref<const Mat<S>>& X, const Eigen::Ref<const Mat<S>>& eps) {
     head(X);
+    resample(eps);
+  }
+  // a new sample from the last head (same observations, same parameters): what sample()
+  // would give at those observations without running the network again
+  void resample(const Eigen::Ref<const Mat<S>>& eps) {
     eps_ = eps;
-    const Eigen::Index B = X.rows();
+    const Eigen::Index B = mu_.rows();
     z_.resize(B, act_dim_);
     u_.resize(B, act_dim_);
     logp_.resize(B);

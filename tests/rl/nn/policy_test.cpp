@@ -92,3 +92,20 @@ TEST_CASE("closed-form diagonal-Gaussian KL matches Monte Carlo") {
   CHECK(mc == doctest::Approx(kl).epsilon(0.01));
   CHECK(diag_gaussian_kl(mu1, ls1, mu1, ls1, 2) == doctest::Approx(0.0));
 }
+
+TEST_CASE("resample(eps) after a sample at X gives sample(X, eps) bit for bit") {
+  Rng rng(9);
+  SquashedGaussianPolicy<float> pi(5, 3, {16, 16});
+  pi.net().init_truncated_normal(rng);
+  Mat<float> X = Mat<float>::Random(7, 5), e1(7, 3), e2(7, 3);
+  for (Eigen::Index i = 0; i < e1.size(); ++i) e1.data()[i] = float(rng.normal()), e2.data()[i] = float(rng.normal());
+  pi.sample(X, e2);
+  const Mat<float> u = pi.action(), z = pi.pre_tanh();
+  const Eigen::VectorXf lp = pi.log_prob();
+  pi.sample(X, e1);
+  pi.resample(e2);
+  CHECK(pi.action() == u);
+  CHECK(pi.pre_tanh() == z);
+  CHECK(pi.log_prob() == lp);
+  CHECK(pi.action() != Mat<float>(pi.action().array() * 0));  // not trivially equal
+}

@@ -1,0 +1,48 @@
+// The GEMM engine of the networks: row-major products on libxsmm's JIT kernels (Debian's
+// libxsmm 1.17, linked statically), with one rule for the arithmetic that a test can check:
+// every element of C is one chain of fused multiply-adds over k = 0…K−1, in order,
+//     c ← fma(a_ik, b_kj, c),
+// starting from 0 (assign) or from C's value (accumulate). That is what libxsmm's kernels do
+// on every shape we use (tests/rl/nn/gemm_test.cpp checks it bit for bit against the plain
+// loop), so the bits depend neither on the blocking below nor on the thread count.
+//
+// Two forms cover the networks:
+//   nn:  C[m×n] (+)= A[m×k] · B[k×n]       forward z = x·W, dX = δ·Wᵀ (with Wᵀ stored), jvp
+//   tn:  C[m×n] (+)= A[k×m]ᵀ · B[k×n]      dW += xᵀ·δ
+// libxsmm has no kernel with the transposed operand in the first position, so dX reads a
+// transposed copy of W (transpose()), made by the network right before its backward pass.
+//
+// Shapes are cut into blocks of at most kBlock along every dimension (blocks along k
+// continue the chain through C, so the result is the same as one long chain); a shape for
+// which no kernel can be generated falls back to the reference loop (counted in fallbacks()).
+#pragma once
+#include <atomic>
+#include <cstddef>
+
+namespace fdpi::rl::nn::gemm {
+
+inline constexpr int kBlock = 256;
+
+// C = A·B (accumulate: C += A·B); lda, ldb, ldc are row strides (elements)
+void nn(int m, int n, int k, const float* A, int lda, const float* B, int ldb, float* C, int ldc, bool accumulate);
+void nn(int m, int n, int k, const double* A, int lda, const double* B, int ldb, double* C, int ldc, bool accumulate);
+// C = Aᵀ·B (accumulate: C += Aᵀ·B); A is stored k×m
+void tn(int m, int n, int k, const float* A, int lda, const float* B, int ldb, float* C, int ldc, bool accumulate);
+void tn(int m, int n, int k, const double* A, int lda, const double* B, int ldb, double* C, int ldc, bool accumulate);
+// out[n×m] = in[m×n]ᵀ
+void transpose(int m, int n, const float* in, int ldi, float* out, int ldo);
+void transpose(int m, int n, const double* in, int ldi, double* out, int ldo);
+
+// the reference the kernels are held to (one fma chain per element, k in order)
+template <typename S>
+void reference_nn(int m, int n, int k, const S* A, int lda, const S* B, int ldb, S* C, int ldc, bool accumulate);
+template <typename S>
+void reference_tn(int m, int n, int k, const S* A, int lda, const S* B, int ldb, S* C, int ldc, bool accumulate);
+
+// blocks computed by the reference loop because libxsmm returned no kernel (0 on every
+// machine we know; the benchmarks print it)
+std::size_t fallbacks();
+// the instruction set libxsmm's JIT generates for on this machine ("cpx", "skx", "hsw", ...)
+const char* target_arch();
+
+}  // namespace fdpi::rl::nn::gemm

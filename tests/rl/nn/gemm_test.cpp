@@ -1,0 +1,115 @@
+// The GEMM engine against its reference, bit for bit: every element one fma chain over k in
+// order (gemm.hpp). Odd shapes around the kernel block (1, 7, 62, 255, 256, 257), both forms,
+// assign and accumulate, row strides wider than the matrices, float and double.
+#include "rl/nn/gemm.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cstring>
+#include <vector>
+
+#include "sim/core/rng.hpp"
+
+namespace g = fdpi::rl::nn::gemm;
+
+namespace {
+template <typename S>
+std::vector<S> random(fdpi::sim::Rng& rng, std::size_t n) {
+  std::vector<S> v(n);
+  for (auto& x : v) x = S(rng.uniform(-1.0, 1.0));
+  return v;
+}
+template <typename S>
+bool same_bits(const std::vector<S>& a, const std::vector<S>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(S)) == 0;
+}
+
+template <typename S>
+void check_shapes() {
+  fdpi::sim::Rng rng(11);
+  const int sizes[] = {1, 7, 62, 255, 256, 257};
+  for (int m : sizes)
+    for (int n : sizes)
+      for (int k : sizes) {
+        if (long(m) * n * k > 4'000'000 && !(m == 257 && n == 257 && k == 257)) continue;  // keep the reference loop quick
+        CAPTURE(m);
+        CAPTURE(n);
+        CAPTURE(k);
+        const int pad = 3;  // row strides wider than the rows
+        for (bool acc : {false, true}) {
+          CAPTURE(acc);
+          // nn: A m×k, B k×n
+          auto A = random<S>(rng, std::size_t(m) * (k + pad)), B = random<S>(rng, std::size_t(k) * (n + pad));
+          auto C0 = random<S>(rng, std::size_t(m) * (n + pad));
+          auto C1 = C0, C2 = C0;
+          g::nn(m, n, k, A.data(), k + pad, B.data(), n + pad, C1.data(), n + pad, acc);
+          g::reference_nn(m, n, k, A.data(), k + pad, B.data(), n + pad, C2.data(), n + pad, acc);
+          CHECK(same_bits(C1, C2));
+          // tn: A stored k×m
+          auto At = random<S>(rng, std::size_t(k) * (m + pad));
+          C1 = C0, C2 = C0;
+          g::tn(m, n, k, At.data(), m + pad, B.data(), n + pad, C1.data(), n + pad, acc);
+          g::reference_tn(m, n, k, At.data(), m + pad, B.data(), n + pad, C2.data(), n + pad, acc);
+          CHECK(same_bits(C1, C2));
+        }
+      }
+}
+}  // namespace
+
+TEST_CASE("gemm: the reference loop is the product it claims (hand-computed 2×2·2×3)") {
+  const float A[] = {1, 2, 3, 4}, B[] = {5, 6, 7, 8, 9, 10};
+  float C[6];
+  g::reference_nn(2, 3, 2, A, 2, B, 3, C, 3, false);
+  const float want[] = {21, 24, 27, 47, 54, 61};
+  for (int i = 0; i < 6; ++i) CHECK(C[i] == want[i]);
+  // tn with A = [[1,2],[3,4]] stored k×m: Aᵀ = [[1,3],[2,4]]
+  g::reference_tn(2, 3, 2, A, 2, B, 3, C, 3, false);
+  const float want_t[] = {29, 33, 37, 42, 48, 54};
+  for (int i = 0; i < 6; ++i) CHECK(C[i] == want_t[i]);
+  // the chain is fused: −1 + (1 + 2⁻²³)(1 − 2⁻²³) is −2⁻⁴⁶ exactly, where a rounded product gives 0
+  const float a[] = {-1.f, 1.f + 0x1p-23f}, b[] = {1.f, 1.f - 0x1p-23f};
+  float c = 1.f;
+  g::reference_nn(1, 1, 2, a, 2, b, 1, &c, 1, false);
+  CHECK(c == -0x1p-46f);
+  c = 0.25f;
+  g::reference_nn(1, 1, 2, a, 2, b, 1, &c, 1, true);  // accumulate: the chain starts from C
+  CHECK(c == 0.25f);  // 0.25 − 1 + (1 − 2⁻⁴⁶), rounded once
+}
+
+TEST_CASE("gemm: libxsmm's kernels equal the fma-chain reference bit for bit (float)") {
+  check_shapes<float>();
+  CHECK(g::fallbacks() == 0);
+}
+
+TEST_CASE("gemm: libxsmm's kernels equal the fma-chain reference bit for bit (double)") { check_shapes<double>(); }
+
+TEST_CASE("gemm: every small shape (1-20 rows x 1-40 columns) equals the reference bit for bit") {
+  // the region where libxsmm's kernels split the k-chain (rows <= 11, columns <= 16) and its
+  // neighbourhood, at several depths
+  fdpi::sim::Rng rng(5);
+  for (int k : {1, 2, 3, 7, 62, 256})
+    for (int m = 1; m <= 20; ++m)
+      for (int n = 1; n <= 40; ++n) {
+        auto A = random<float>(rng, std::size_t(m) * k), B = random<float>(rng, std::size_t(k) * n);
+        std::vector<float> C1(std::size_t(m) * n), C2(C1.size());
+        g::nn(m, n, k, A.data(), k, B.data(), n, C1.data(), n, false);
+        g::reference_nn(m, n, k, A.data(), k, B.data(), n, C2.data(), n, false);
+        if (!same_bits(C1, C2)) FAIL_CHECK("nn differs at m=" << m << " n=" << n << " k=" << k);
+        auto At = random<float>(rng, std::size_t(k) * m);
+        g::tn(m, n, k, At.data(), m, B.data(), n, C1.data(), n, false);
+        g::reference_tn(m, n, k, At.data(), m, B.data(), n, C2.data(), n, false);
+        if (!same_bits(C1, C2)) FAIL_CHECK("tn differs at m=" << m << " n=" << n << " k=" << k);
+      }
+}
+
+TEST_CASE("gemm: transpose") {
+  fdpi::sim::Rng rng(3);
+  for (auto [m, n] : {std::pair{1, 1}, std::pair{7, 62}, std::pair{256, 257}}) {
+    auto in = random<float>(rng, std::size_t(m) * (n + 2));
+    std::vector<float> out(std::size_t(n) * (m + 1), -7.f);
+    g::transpose(m, n, in.data(), n + 2, out.data(), m + 1);
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j < n; ++j) REQUIRE(out[std::size_t(j) * (m + 1) + i] == in[std::size_t(i) * (n + 2) + j]);
+    for (int j = 0; j < n; ++j) CHECK(out[std::size_t(j) * (m + 1) + m] == -7.f);  // the padding is left alone
+  }
+}
