@@ -10,6 +10,7 @@
 #include <chrono>
 
 #include "rl/algo/registry.hpp"
+#include "rl/nn/gemm.hpp"
 #include "rl/train/fcsrl_trainer.hpp"
 #include "rl/train/on_policy.hpp"
 #include "sim/core/registry.hpp"
@@ -17,12 +18,13 @@
 
 namespace {
 
-void BM_Update(benchmark::State& state, const std::string& algo, int obs, int act) {
+void BM_Update(benchmark::State& state, const std::string& algo, int obs, int act, const std::string& precision) {
   const int threads = int(state.range(0));
   Eigen::setNbThreads(1);
   omp_set_num_threads(threads);
   fdpi::rl::Settings s = fdpi::rl::algo_settings(algo);
   s.set("threads=" + std::to_string(threads), algo);
+  s.set("precision=" + precision, algo);
   auto a = fdpi::rl::make_algorithm(algo, obs, act, s, 1);
   fdpi::rl::ReplayBuffer buf(4096, obs, act, 3);
   fdpi::sim::Rng r(4);
@@ -152,13 +154,17 @@ const bool registered = [] {
   for (const auto& info : fdpi::rl::algorithms()) {
     if (fdpi::rl::is_on_policy(info.id) || fdpi::rl::is_fcsrl(info.id)) continue;  // above
     for (auto [obs, act] : {std::pair{60, 2}, std::pair{17, 6}})
-      benchmark::RegisterBenchmark(("Update/" + info.id + "/obs" + std::to_string(obs) + "_act" + std::to_string(act)).c_str(),
-                                   BM_Update, info.id, obs, act)
-          ->ArgName("threads")
-          ->Arg(1)
-          ->Arg(2)
-          ->UseRealTime()
-          ->Unit(benchmark::kMillisecond);
+      for (const char* prec : {"fp32", "bf16"}) {
+        if (std::string(prec) == "bf16" && !fdpi::rl::nn::gemm::bf16_supported()) continue;
+        const std::string name = "Update/" + info.id + "/obs" + std::to_string(obs) + "_act" + std::to_string(act) +
+                                 (std::string(prec) == "bf16" ? "/bf16" : "");
+        benchmark::RegisterBenchmark(name.c_str(), BM_Update, info.id, obs, act, std::string(prec))
+            ->ArgName("threads")
+            ->Arg(1)
+            ->Arg(2)
+            ->UseRealTime()
+            ->Unit(benchmark::kMillisecond);
+      }
   }
   return true;
 }();

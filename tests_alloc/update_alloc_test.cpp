@@ -8,8 +8,12 @@
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <string>
+#include <vector>
 
 #include "rl/algo/registry.hpp"
+#include "rl/nn/gemm.hpp"
+#include "rl/nn/mlp.hpp"
 #include "sim/core/rng.hpp"
 
 // the replacements pair malloc with free; GCC cannot see that they replace the builtins
@@ -47,7 +51,11 @@ TEST_CASE("no allocation in an update after the first, for every algorithm") {
   for (const auto& info : fdpi::rl::algorithms()) {
     if (fdpi::rl::is_on_policy(info.id) || fdpi::rl::is_fcsrl(info.id)) continue;  // their own cases below
     CAPTURE(info.id);
+    for (const char* prec : {"fp32", "bf16"}) {
+    if (std::string(prec) == "bf16" && !fdpi::rl::nn::gemm::bf16_supported()) continue;
+    CAPTURE(prec);
     fdpi::rl::Settings s = fdpi::rl::algo_settings(info.id);
+    s.set(std::string("precision=") + prec, info.id);
     auto a = fdpi::rl::make_algorithm(info.id, 60, 2, s, 1);
     fdpi::rl::ReplayBuffer buf(1024, 60, 2, 3);
     fdpi::sim::Rng r(4);
@@ -69,7 +77,34 @@ TEST_CASE("no allocation in an update after the first, for every algorithm") {
     a->update(b, m);
     const long n = g_allocs.load() - before;
     CHECK(n == 0);
+    }
   }
+}
+
+TEST_CASE("an MLP's forward and backward passes at one batch size allocate nothing (fp32 and bf16)") {
+  for (auto prec : {fdpi::rl::nn::Precision::FP32, fdpi::rl::nn::Precision::BF16}) {
+    if (prec == fdpi::rl::nn::Precision::BF16 && !fdpi::rl::nn::gemm::bf16_supported()) continue;
+    fdpi::sim::Rng rng(1);
+    fdpi::rl::nn::Mlp<float> net({60, 256, 256, 2});
+    net.init_truncated_normal(rng);
+    net.set_precision(prec);
+    fdpi::rl::nn::Mat<float> X = fdpi::rl::nn::Mat<float>::Random(256, 60), G = fdpi::rl::nn::Mat<float>::Random(256, 2), dX;
+    net.forward(X);
+    net.backward(G, &dX);  // the first pass sizes the workspaces
+    const long before = g_allocs.load();
+    for (int i = 0; i < 3; ++i) {
+      net.forward(X);
+      net.zero_grad();
+      net.backward(G, &dX);
+    }
+    CHECK(g_allocs.load() - before == 0);
+    CHECK(std::isfinite(dX.sum()));
+  }
+  // the counter is live: an allocation is counted
+  const long before = g_allocs.load();
+  auto* p = new std::vector<int>(17);
+  CHECK(g_allocs.load() - before >= 1);
+  delete p;
 }
 
 TEST_CASE("on-policy updates: allocations after the first (the paper's 4000-step epoch)") {

@@ -31,7 +31,11 @@ inline void declare_sac_settings(Settings& s) {
       .def("grad_clip", 40.0, "global gradient-norm clip per parameter group", real(0, 1e12))
       .def("batch", 256, "batch size", integer(1, 1e6))
       .def("target_entropy", 0, "target entropy; 0 means -dim(U)", real(-1e6, 1e6))
-      .def("threads", 1, "threads for the env steps and for the independent networks of an update", integer(1, 256));
+      .def("threads", 1, "threads for the env steps and for the independent networks of an update", integer(1, 256))
+      .def("precision", 0,
+           "GEMM inputs of every network: fp32, or bf16 (inputs rounded to bf16, fp32 accumulation; weights, Adam, "
+           "activations and losses stay fp32; needs AVX512-BF16)",
+           choice({"fp32", "bf16"}));
 }
 
 template <typename S>
@@ -51,8 +55,15 @@ class SacCommon {
         target_entropy_(s["target_entropy"] != 0 ? s["target_entropy"] : -double(act_dim)),
         threads_(std::max(1, s.integer("threads"))), opt_(adam(s)), hidden_(size_t(s.integer("layers")), s.integer("hidden")),
         pi_(obs_dim, act_dim, hidden_), pi_opt_(pi_.net().num_params(), opt_),
-        log_alpha_(std::log(s["alpha0"]), opt_), rng_(seed) {
+        log_alpha_(std::log(s["alpha0"]), opt_), rng_(seed),
+        prec_(s.has("precision") && s.integer("precision") == 1 ? nn::Precision::BF16 : nn::Precision::FP32) {
+    if (prec_ == nn::Precision::BF16 && !std::is_same_v<S, float>)
+      throw std::invalid_argument("precision=bf16 needs float networks");
+    if (prec_ == nn::Precision::BF16 && !nn::gemm::bf16_supported())
+      throw std::invalid_argument("precision=bf16 needs a CPU with AVX512-BF16 (libxsmm target '" +
+                                  std::string(nn::gemm::target_arch()) + "'); use precision=fp32");
     pi_.net().init_truncated_normal(rng_);
+    pi_.net().set_precision(prec_);
   }
 
   static nn::AdamConfig adam(const Settings& s) {
@@ -64,6 +75,7 @@ class SacCommon {
   nn::Critic<S> make_critic(int out = 1) {
     nn::Critic<S> c(obs_, act_, hidden_, out, opt_);
     c.init(rng_);
+    c.set_precision(prec_);
     return c;
   }
 
@@ -72,6 +84,7 @@ class SacCommon {
   sim::Rng& rng() { return rng_; }
   int act_dim() const { return act_; }
   int threads() const { return threads_; }
+  nn::Precision precision() const { return prec_; }
 
   // standard-normal noise for a batch
   void noise(Mat<S>& e, Eigen::Index rows) {
@@ -266,6 +279,7 @@ class SacCommon {
   nn::Adam<S> pi_opt_;
   nn::ScalarParam log_alpha_;
   sim::Rng rng_;
+  nn::Precision prec_;
   // workspaces
   Mat<S> next_u_, vals_, dvals_, du_;
   Eigen::Matrix<uint8_t, Eigen::Dynamic, Eigen::Dynamic> pick_a_;

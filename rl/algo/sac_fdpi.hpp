@@ -38,6 +38,7 @@ class SacFdpi : public OffPolicyAlgorithm<S> {
         gd2_(primal_.common().make_critic()), lam3_(0.0, primal_.common().opt()), lam4_(0.0, primal_.common().opt()),
         delta_(s["target_kl"]), lr_(s["lr"]), paper_(paper) {
     pd_.net().init_truncated_normal(primal_.common().rng());
+    pd_.net().set_precision(primal_.common().precision());
   }
 
   SacCommon<S>& k() { return primal_.common(); }

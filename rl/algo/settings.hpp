@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace fdpi::rl {
 
@@ -18,17 +19,24 @@ struct UnknownSetting : std::invalid_argument {
 // a setting's type and valid values; every declared setting has one, shown by `fdpi algos`
 // and checked by every --set before anything is built
 struct Range {
-  enum class Kind { Int, Real, Flag } kind = Kind::Real;
+  enum class Kind { Int, Real, Flag, Choice } kind = Kind::Real;
   double lo = 0, hi = 0;
   bool lo_open = false, hi_open = false;
+  std::vector<std::string> names;  // Choice: the accepted names, stored as their index
   bool contains(double v) const {
     if (!std::isfinite(v)) return false;
     if (kind == Kind::Flag) return v == 0 || v == 1;
+    if (kind == Kind::Choice) return v == std::floor(v) && v >= 0 && v < double(names.size());
     if (kind == Kind::Int && v != std::floor(v)) return false;
     return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
   }
   std::string text() const {
     if (kind == Kind::Flag) return "0 or 1";
+    if (kind == Kind::Choice) {
+      std::string t = "one of ";
+      for (size_t i = 0; i < names.size(); ++i) t += (i ? ", " : "") + names[i] + " (" + std::to_string(i) + ")";
+      return t;
+    }
     auto num = [](double x) {
       char b[32];
       std::snprintf(b, sizeof b, "%g", x);
@@ -43,6 +51,12 @@ inline Range real(double lo, double hi) { return {Range::Kind::Real, lo, hi}; } 
 inline Range positive(double hi) { return {Range::Kind::Real, 0, hi, true}; }         // (0, hi]
 inline Range below(double lo, double hi) { return {Range::Kind::Real, lo, hi, false, true}; }  // [lo, hi)
 inline Range flag() { return {Range::Kind::Flag, 0, 1}; }
+// one of a few names (--set key=name), stored as the name's index
+inline Range choice(std::vector<std::string> names) {
+  Range r{Range::Kind::Choice, 0, double(names.size()) - 1};
+  r.names = std::move(names);
+  return r;
+}
 
 class Settings {
  public:
@@ -75,6 +89,17 @@ class Settings {
       std::string keys;
       for (const auto& [k, v] : values_) keys += (keys.empty() ? "" : ", ") + k;
       throw UnknownSetting("unknown setting '" + key + "' for " + owner + " (accepted: " + keys + ")");
+    }
+    const auto rg = ranges_.find(key);
+    if (rg != ranges_.end() && rg->second.kind == Range::Kind::Choice) {
+      const auto& names = rg->second.names;
+      for (size_t i = 0; i < names.size(); ++i)
+        if (val == names[i] || val == std::to_string(i)) {
+          values_[key] = double(i);
+          return;
+        }
+      throw UnknownSetting("setting '" + key + "' = '" + val + "' is not accepted for " + owner + ": it must be " +
+                           rg->second.text());
     }
     char* end = nullptr;
     const double v = std::strtod(val.c_str(), &end);

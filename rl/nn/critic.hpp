@@ -18,6 +18,10 @@ class Critic {
 
   Mlp<S>& net() { return net_; }
   Mlp<S>& target() { return target_; }
+  void set_precision(Precision p) {
+    net_.set_precision(p);
+    target_.set_precision(p);
+  }
   void init(sim::Rng& rng) {
     net_.init_truncated_normal(rng);
     target_.params() = net_.params();

@@ -8,6 +8,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+#include <vector>
 #include <type_traits>
 
 namespace fdpi::rl::nn::gemm {
@@ -136,6 +140,133 @@ void transpose(int m, int n, const float* in, int ldi, float* out, int ldo) {
 }
 void transpose(int m, int n, const double* in, int ldi, double* out, int ldo) {
   if (m > 0 && n > 0) libxsmm_otrans(out, in, sizeof(double), n, m, ldi, ldo);
+}
+
+// ---- bf16 ------------------------------------------------------------------------------
+
+std::uint16_t to_bf16(float x) {
+  std::uint32_t u;
+  std::memcpy(&u, &x, 4);
+  const std::uint32_t rounded = (u + 0x7fffu + ((u >> 16) & 1u)) >> 16;
+  return std::uint16_t((u & 0x7fffffffu) > 0x7f800000u ? ((u >> 16) | 0x40u) : rounded);  // NaN stays quiet NaN
+}
+float from_bf16(std::uint16_t b) {
+  const std::uint32_t u = std::uint32_t(b) << 16;
+  float x;
+  std::memcpy(&x, &u, 4);
+  return x;
+}
+bool bf16_supported() { return libxsmm_get_target_archid() >= LIBXSMM_X86_AVX512_CPX; }
+
+namespace {
+
+// per-thread operand scratch: grows to the largest shape seen, then reused
+struct Bf16Scratch {
+  std::vector<std::uint16_t> a, b;
+};
+thread_local Bf16Scratch t_bf16;
+std::uint16_t* grown(std::vector<std::uint16_t>& v, std::size_t n) {
+  if (v.size() < n) v.resize(n);
+  return v.data();
+}
+
+// column-major C (M×N, ldc) (+)= A·B: A in VNNI pairs, element (i, p) at ((p/2)·M + i)·2 + p%2,
+// B column-major K×N with ldb = K (K even, the padding zero)
+void colmajor_bf16(int M, int N, int K, const std::uint16_t* A, const std::uint16_t* B, float* C, int ldc,
+                   bool accumulate) {
+  if (!bf16_supported())
+    throw std::runtime_error("precision=bf16 needs a CPU with AVX512-BF16 (libxsmm target '" +
+                             std::string(libxsmm_get_target_arch()) + "' has none); use precision=fp32");
+  for (int n0 = 0; n0 < N; n0 += kBlock) {
+    const int nb = std::min(kBlock, N - n0);
+    for (int m0 = 0; m0 < M; m0 += kBlock) {
+      const int mb = std::min(kBlock, M - m0);
+      float* c = C + std::size_t(n0) * ldc + m0;
+      for (int p0 = 0; p0 < K; p0 += kBlock) {  // kBlock is even: blocks stay on pair boundaries
+        const int kb = std::min(kBlock, K - p0);
+        const bool beta1 = accumulate || p0 > 0;
+        const std::uint16_t* a = A + (std::size_t(p0 / 2) * M + m0) * 2;
+        const std::uint16_t* b = B + std::size_t(n0) * K + p0;
+        const libxsmm_blasint lm = mb, ln = nb, lk = kb, la = M, lb = K, lc = ldc;
+        const float alpha = 1.f, beta = beta1 ? 1.f : 0.f;
+        const int flags = LIBXSMM_GEMM_FLAG_VNNI_A, prefetch = LIBXSMM_GEMM_PREFETCH_NONE;
+        if (auto fn = libxsmm_bsmmdispatch(lm, ln, lk, &la, &lb, &lc, &alpha, &beta, &flags, &prefetch)) {
+          fn(reinterpret_cast<const libxsmm_bfloat16*>(a), reinterpret_cast<const libxsmm_bfloat16*>(b), c);
+          continue;
+        }
+        ++g_fallbacks;
+        for (int j = 0; j < nb; ++j)
+          for (int i = 0; i < mb; ++i) {
+            float acc = beta1 ? c[std::size_t(j) * ldc + i] : 0.f;
+            for (int p = 0; p < kb; ++p)
+              acc = std::fmaf(from_bf16(a[(std::size_t(p / 2) * M + i) * 2 + p % 2]), from_bf16(b[std::size_t(j) * K + p]),
+                              acc);
+            c[std::size_t(j) * ldc + i] = acc;
+          }
+      }
+    }
+  }
+}
+
+// VNNI pack of the K×M matrix src (row-major, element (p, i) at src[p·ld + i]; transposed:
+// at src[i·ld + p]) into out, rows padded to an even count
+void pack_vnni(int K, int M, const float* src, int ld, bool transposed, std::uint16_t* out) {
+  const int Kp = (K + 1) & ~1;
+  for (int p = 0; p < Kp; p += 2) {
+    std::uint16_t* o = out + std::size_t(p / 2) * M * 2;
+    if (!transposed) {
+      const float* r0 = src + std::size_t(p) * ld;
+      const float* r1 = p + 1 < K ? src + std::size_t(p + 1) * ld : nullptr;
+      for (int i = 0; i < M; ++i) {
+        o[2 * i] = to_bf16(r0[i]);
+        o[2 * i + 1] = r1 ? to_bf16(r1[i]) : 0;
+      }
+    } else {
+      for (int i = 0; i < M; ++i) {
+        o[2 * i] = to_bf16(src[std::size_t(i) * ld + p]);
+        o[2 * i + 1] = p + 1 < K ? to_bf16(src[std::size_t(i) * ld + p + 1]) : 0;
+      }
+    }
+  }
+}
+// column-major K×N operand with ldb = Kp: column j holds element (p, j) = src[j·ld + p]
+// (rows of a row-major N×K matrix), or src[p·ld + j] when transposed (columns of K×N)
+void pack_cols(int K, int N, const float* src, int ld, bool transposed, std::uint16_t* out) {
+  const int Kp = (K + 1) & ~1;
+  for (int j = 0; j < N; ++j) {
+    std::uint16_t* o = out + std::size_t(j) * Kp;
+    if (!transposed)
+      for (int p = 0; p < K; ++p) o[p] = to_bf16(src[std::size_t(j) * ld + p]);
+    else
+      for (int p = 0; p < K; ++p) o[p] = to_bf16(src[std::size_t(p) * ld + j]);
+    if (Kp > K) o[K] = 0;
+  }
+}
+
+}  // namespace
+
+// row-major C = A·B is column-major Cᵀ (n×m) = Bᵀ·Aᵀ: the VNNI operand is Bᵀ (n×k), the plain
+// one Aᵀ (k×m), whose columns are A's rows
+void nn_bf16(int m, int n, int k, const float* A, int lda, const float* B, int ldb, float* C, int ldc, bool accumulate,
+             bool b_transposed) {
+  if (m <= 0 || n <= 0) return;
+  const int kp = (k + 1) & ~1;
+  std::uint16_t* a = grown(t_bf16.a, std::size_t(kp) * n);
+  std::uint16_t* b = grown(t_bf16.b, std::size_t(kp) * m);
+  pack_vnni(k, n, B, ldb, b_transposed, a);
+  pack_cols(k, m, A, lda, false, b);
+  colmajor_bf16(n, m, kp, a, b, C, ldc, accumulate);
+}
+// row-major C = Aᵀ·B (A stored k×m) is column-major Cᵀ (n×m) = Bᵀ·A: the VNNI operand is Bᵀ,
+// the plain one A (k×m column-major: A's columns)
+void tn_bf16(int m, int n, int k, const float* A, int lda, const float* B, int ldb, float* C, int ldc, bool accumulate) {
+  if (m <= 0 || n <= 0) return;
+  const int kp = (k + 1) & ~1;
+  std::uint16_t* a = grown(t_bf16.a, std::size_t(kp) * n);
+  std::uint16_t* b = grown(t_bf16.b, std::size_t(kp) * m);
+  pack_vnni(k, n, B, ldb, false, a);
+  pack_cols(k, m, A, lda, true, b);
+  colmajor_bf16(n, m, kp, a, b, C, ldc, accumulate);
 }
 
 std::size_t fallbacks() { return g_fallbacks.load(); }

@@ -18,6 +18,7 @@
 #pragma once
 #include <atomic>
 #include <cstddef>
+#include <cstdint>
 
 namespace fdpi::rl::nn::gemm {
 
@@ -38,6 +39,22 @@ template <typename S>
 void reference_nn(int m, int n, int k, const S* A, int lda, const S* B, int ldb, S* C, int ldc, bool accumulate);
 template <typename S>
 void reference_tn(int m, int n, int k, const S* A, int lda, const S* B, int ldb, S* C, int ldc, bool accumulate);
+
+// ---- bf16 (opt-in: `precision=bf16`) --------------------------------------------------
+// The same two forms with both operands rounded to bf16 (round to nearest even) and the
+// products accumulated in fp32 by libxsmm's AVX512-BF16 kernels (VNNI pairs along k; the
+// rounding of the accumulation is the kernel's own, not one fma chain). nn_bf16 can read B
+// transposed (b_transposed: B stored n×k, the product A·Bᵀ), which is how dX = δ·Wᵀ is
+// computed without a transposed copy. Operands are converted into per-thread scratch that
+// grows to the largest shape seen and is then reused (no allocation in steady state).
+void nn_bf16(int m, int n, int k, const float* A, int lda, const float* B, int ldb, float* C, int ldc, bool accumulate,
+             bool b_transposed = false);
+void tn_bf16(int m, int n, int k, const float* A, int lda, const float* B, int ldb, float* C, int ldc, bool accumulate);
+// fp32 → bf16 bits, round to nearest even (NaN stays NaN), and back
+std::uint16_t to_bf16(float x);
+float from_bf16(std::uint16_t b);
+// true where this CPU has bf16 kernels (AVX512-BF16); without them nn_bf16/tn_bf16 throw
+bool bf16_supported();
 
 // blocks computed by the reference loop because libxsmm returned no kernel (0 on every
 // machine we know; the benchmarks print it)

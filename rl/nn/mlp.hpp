@@ -13,6 +13,7 @@
 #include <atomic>
 #include <cmath>
 #include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 #include "rl/nn/gemm.hpp"
@@ -38,23 +39,50 @@ inline std::atomic<double> g_gemm_flops{0.0};
 
 enum class Activation { ReLU, Tanh };
 
+// GEMM inputs of a network: fp32 (the default), or bf16 with fp32 accumulation (float
+// networks only; parameters, optimiser, activations and losses stay fp32)
+enum class Precision { FP32, BF16 };
+
 // The three products of a linear layer on the GEMM engine (rl/nn/gemm.hpp), on row-major
 // Eigen workspaces; W is in×out row-major, Wt its transpose (out×in, row stride ldwt).
 namespace linear {
+template <typename S>
+constexpr bool bf16(Precision p) {
+  return std::is_same_v<S, float> && p == Precision::BF16;
+}
 // z = in·W
 template <typename S>
-void forward(const Mat<S>& in, const S* W, int out, Mat<S>& z) {
+void forward(const Mat<S>& in, const S* W, int out, Mat<S>& z, Precision p = Precision::FP32) {
   const int rows = int(in.rows()), k = int(in.cols());
   z.resize(rows, out);
+  if constexpr (std::is_same_v<S, float>)
+    if (bf16<S>(p)) {
+      gemm::nn_bf16(rows, out, k, in.data(), k, W, out, z.data(), out, false);
+      g_gemm_flops += 2.0 * double(rows) * k * out;
+      return;
+    }
   gemm::nn(rows, out, k, in.data(), k, W, out, z.data(), out, false);
   g_gemm_flops += 2.0 * double(rows) * k * out;
 }
 // dW += inᵀ·d
 template <typename S>
-void grad_w(const Mat<S>& in, const Mat<S>& d, S* dW) {
+void grad_w(const Mat<S>& in, const Mat<S>& d, S* dW, Precision p = Precision::FP32) {
   const int rows = int(in.rows()), k = int(in.cols()), out = int(d.cols());
+  if constexpr (std::is_same_v<S, float>)
+    if (bf16<S>(p)) {
+      gemm::tn_bf16(k, out, rows, in.data(), k, d.data(), out, dW, out, true);
+      g_gemm_flops += 2.0 * double(rows) * k * out;
+      return;
+    }
   gemm::tn(k, out, rows, in.data(), k, d.data(), out, dW, out, true);
   g_gemm_flops += 2.0 * double(rows) * k * out;
+}
+// bf16: dx = d·Wᵀ for the input columns from `first` on, reading W (in×out) directly
+inline void grad_x_bf16(const Mat<float>& d, const float* W, int out, int first, int width, Mat<float>& dx) {
+  const int rows = int(d.rows());
+  dx.resize(rows, width);
+  gemm::nn_bf16(rows, width, out, d.data(), out, W + size_t(first) * out, out, dx.data(), width, false, true);
+  g_gemm_flops += 2.0 * double(rows) * width * out;
 }
 // dx = d·Wᵀ for the `width` input columns whose transposed weights start at Wt
 template <typename S>
@@ -139,10 +167,10 @@ class Mlp {
     for (int l = 0; l < layers(); ++l) {
       const Mat<Scalar>& in = l == 0 ? w.x : w.h[l - 1];
       if (l + 1 < layers()) {  // hidden: h = f(x·W + b) in place (f' needs only h)
-        linear::forward(in, &params_[w_offset_[l]], sizes_[l + 1], w.h[l]);
+        linear::forward(in, &params_[w_offset_[l]], sizes_[l + 1], w.h[l], prec_);
         bias_act(l, w.h[l]);
       } else {
-        linear::forward(in, &params_[w_offset_[l]], sizes_[l + 1], w.z[l]);
+        linear::forward(in, &params_[w_offset_[l]], sizes_[l + 1], w.z[l], prec_);
         w.z[l].rowwise() += b(l);
       }
     }
@@ -159,11 +187,11 @@ class Mlp {
       Mat<Scalar>& d = w.delta[l];
       if (l + 1 < L) activation_grad(l, d);
       const Mat<Scalar>& in = l == 0 ? w.x : w.h[l - 1];
-      linear::grad_w(in, d, &grads_[w_offset_[l]]);
+      linear::grad_w(in, d, &grads_[w_offset_[l]], prec_);
       db(l) += d.colwise().sum();
-      if (l > 0) linear::grad_x(d, transposed(l, 0), sizes_[l], sizes_[l], w.delta[l - 1]);
+      if (l > 0) grad_x(l, d, 0, w.delta[l - 1]);
     }
-    if (dX) linear::grad_x(w.delta[0], transposed(0, 0), sizes_[0], in_dim(), *dX);
+    if (dX) grad_x(0, w.delta[0], 0, *dX);
   }
 
   // dL/dX[:, first:] only, for the last forward's batch; no parameter gradients (a network
@@ -175,11 +203,11 @@ class Mlp {
     for (int l = L - 1; l > 0; --l) {
       Mat<Scalar>& d = w.delta[l];
       if (l + 1 < L) activation_grad(l, d);
-      linear::grad_x(d, transposed(l, 0), sizes_[l], sizes_[l], w.delta[l - 1]);
+      grad_x(l, d, 0, w.delta[l - 1]);
     }
     Mat<Scalar>& d0 = w.delta[0];
     if (L > 1) activation_grad(0, d0);
-    linear::grad_x(d0, transposed(0, first), in_dim(), in_dim() - first, dX);
+    grad_x(0, d0, first, dX);
   }
 
   // forward-mode derivative for the last forward's batch: out = (∂Y/∂θ)·dtheta, with the
@@ -207,6 +235,14 @@ class Mlp {
   }
 
   void zero_grad() { std::fill(grads_.begin(), grads_.end(), Scalar(0)); }
+
+  // the GEMM inputs of forward and backward passes (jvp stays fp32); bf16 only for float
+  void set_precision(Precision p) {
+    if (p == Precision::BF16 && !std::is_same_v<Scalar, float>)
+      throw std::invalid_argument("Mlp: bf16 GEMM inputs are for float networks only");
+    prec_ = p;
+  }
+  Precision precision() const { return prec_; }
 
  private:
   // d ← d ⊙ f'(z_l): ReLU' = 1[z > 0], tanh' = 1 − tanh²
@@ -245,6 +281,15 @@ class Mlp {
   // Wᵀ of layer l from input row `first` on (out × (in − first), row stride in), copied from
   // the current weights: dX needs it and libxsmm reads no transposed first operand. Made at
   // every backward pass, so it can never be stale (a 256×256 copy: microseconds).
+  // dx = d·W(l)ᵀ for layer l's input columns from `first` on
+  void grad_x(int l, const Mat<Scalar>& d, int first, Mat<Scalar>& dx) {
+    if constexpr (std::is_same_v<Scalar, float>)
+      if (linear::bf16<Scalar>(prec_)) {
+        linear::grad_x_bf16(d, &params_[w_offset_[l]], sizes_[l + 1], first, sizes_[l] - first, dx);
+        return;
+      }
+    linear::grad_x(d, transposed(l, first), sizes_[l], sizes_[l] - first, dx);
+  }
   const Scalar* transposed(int l, int first) {
     const int in = sizes_[l], out = sizes_[l + 1];
     Scalar* wt = &wt_[w_offset_[l]];
@@ -280,7 +325,8 @@ class Mlp {
   std::vector<size_t> w_offset_, b_offset_;
   ParamVec<Scalar> params_, grads_, wt_;
   std::vector<Work> work_;
-  int cur_ = 0;  // the workspace of the last forward
+  int cur_ = 0;
+  Precision prec_ = Precision::FP32;  // the workspace of the last forward
 };
 
 }  // namespace fdpi::rl::nn

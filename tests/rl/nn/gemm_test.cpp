@@ -113,3 +113,91 @@ TEST_CASE("gemm: transpose") {
     for (int j = 0; j < n; ++j) CHECK(out[std::size_t(j) * (m + 1) + m] == -7.f);  // the padding is left alone
   }
 }
+
+// ---- bf16 -------------------------------------------------------------------------------
+
+TEST_CASE("bf16: rounding to nearest even, by hand") {
+  CHECK(g::to_bf16(1.0f) == 0x3f80);
+  CHECK(g::from_bf16(0x3f80) == 1.0f);
+  // 1 + 2^-8 is halfway between 1 and 1 + 2^-7: ties to even (1)
+  CHECK(g::to_bf16(1.0f + 0x1p-8f) == 0x3f80);
+  // 1 + 3·2^-8 is halfway between 1 + 2^-7 and 1 + 2^-6: ties to even (1 + 2^-6)
+  CHECK(g::from_bf16(g::to_bf16(1.0f + 3 * 0x1p-8f)) == 1.0f + 0x1p-6f);
+  CHECK(g::from_bf16(g::to_bf16(1.0f + 0x1p-8f + 0x1p-20f)) == 1.0f + 0x1p-7f);  // above halfway: up
+  CHECK(g::from_bf16(g::to_bf16(-2.5f)) == -2.5f);
+  CHECK(std::isnan(g::from_bf16(g::to_bf16(std::nanf("")))));
+}
+
+namespace {
+// C = op(A)·op(B) in double from bf16-rounded operands (the exact products the kernels sum),
+// and the bound Σ|a||b| per element
+struct Ref {
+  std::vector<double> c, mag;
+};
+Ref bf16_reference(int m, int n, int k, const std::vector<float>& A, bool at, const std::vector<float>& B, bool bt,
+                   const std::vector<float>& C0, bool acc) {
+  Ref r{std::vector<double>(std::size_t(m) * n), std::vector<double>(std::size_t(m) * n)};
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < n; ++j) {
+      double c = acc ? C0[std::size_t(i) * n + j] : 0, mag = std::abs(c);
+      for (int p = 0; p < k; ++p) {
+        const double a = g::from_bf16(g::to_bf16(at ? A[std::size_t(p) * m + i] : A[std::size_t(i) * k + p]));
+        const double b = g::from_bf16(g::to_bf16(bt ? B[std::size_t(j) * k + p] : B[std::size_t(p) * n + j]));
+        c += a * b;
+        mag += std::abs(a * b);
+      }
+      r.c[std::size_t(i) * n + j] = c;
+      r.mag[std::size_t(i) * n + j] = mag;
+    }
+  return r;
+}
+}  // namespace
+
+TEST_CASE("bf16: nn, nn with B transposed, and tn against the double product of the rounded operands") {
+  if (!g::bf16_supported()) {
+    MESSAGE("no AVX512-BF16 on this CPU: the bf16 kernels are not tested here");
+    return;
+  }
+  fdpi::sim::Rng rng(21);
+  const int sizes[] = {1, 7, 62, 255, 256, 257};
+  double worst = 0, worst_fp32 = 0;
+  for (int m : sizes)
+    for (int n : sizes)
+      for (int k : {1, 7, 23, 62, 256, 257}) {
+        if (long(m) * n * k > 3'000'000) continue;
+        CAPTURE(m);
+        CAPTURE(n);
+        CAPTURE(k);
+        for (int form = 0; form < 3; ++form) {
+          CAPTURE(form);
+          const bool acc = (m + n + k + form) % 2 == 0;
+          auto A = random<float>(rng, std::size_t(m) * k), B = random<float>(rng, std::size_t(k) * n);
+          auto C = random<float>(rng, std::size_t(m) * n);
+          const auto C0 = C;
+          Ref r;
+          if (form == 0) g::nn_bf16(m, n, k, A.data(), k, B.data(), n, C.data(), n, acc), r = bf16_reference(m, n, k, A, false, B, false, C0, acc);
+          if (form == 1) g::nn_bf16(m, n, k, A.data(), k, B.data(), k, C.data(), n, acc, true), r = bf16_reference(m, n, k, A, false, B, true, C0, acc);
+          if (form == 2) g::tn_bf16(m, n, k, A.data(), m, B.data(), n, C.data(), n, acc), r = bf16_reference(m, n, k, A, true, B, false, C0, acc);
+          for (std::size_t i = 0; i < C.size(); ++i) {
+            // fp32 accumulation of exact bf16 products: within a few units of 2^-24 of Σ|a b| per term
+            const double err = std::abs(double(C[i]) - r.c[i]) / (r.mag[i] + 1e-30);
+            worst = std::max(worst, err);
+            if (err > double(k + 2) * 0x1p-23) FAIL_CHECK("element " << i << ": " << C[i] << " vs " << r.c[i]);
+          }
+          // against the unrounded fp32 product: bf16 keeps 8 significant bits, so each operand moves
+          // by at most 2^-8 relative and each product by at most 2^-7
+          if (form == 0) {
+            std::vector<float> F = C0;
+            g::reference_nn(m, n, k, A.data(), k, B.data(), n, F.data(), n, acc);
+            for (std::size_t i = 0; i < C.size(); ++i) {
+              const double err = std::abs(double(C[i]) - double(F[i])) / (r.mag[i] + 1e-30);
+              worst_fp32 = std::max(worst_fp32, err);
+              CHECK(err <= 2 * 0x1p-8);
+            }
+          }
+        }
+      }
+  MESSAGE("worst error relative to sum |a b|: " << worst << " against the rounded operands, " << worst_fp32
+                                                << " against fp32");
+  CHECK(g::fallbacks() == 0);
+}

@@ -1,13 +1,7 @@
 // MLP forward/backward against finite differences; Adam, clipping and Polyak against
-// hand-computed values; no heap allocation in repeated passes.
-// Eigen's no-malloc guard reports through eigen_assert, which Release builds compile out:
-// make it throw in this file so the allocation test is live in every build type.
-#include <stdexcept>
-#define EIGEN_RUNTIME_NO_MALLOC
-#define eigen_assert(x) \
-  do {                  \
-    if (!(x)) throw std::runtime_error("Eigen assertion failed: " #x); \
-  } while (0)
+// hand-computed values. (No allocation in repeated passes: tests_alloc, with a counting
+// allocator — Eigen's no-malloc guard in one test file was not reliable: the linker may keep
+// another file's unguarded copy of Eigen's inline code.)
 #include "rl/nn/mlp.hpp"
 
 #include <doctest/doctest.h>
@@ -71,28 +65,6 @@ TEST_CASE("MLP forward equals the hand-computed two-layer value") {
   X << 1, 2;
   // z0 = [1 + 4 + 0.5, -1 + 1 - 3] = [5.5, -3] → relu [5.5, 0] → y = 11 + 0.25
   CHECK(net.forward(X)(0, 0) == doctest::Approx(11.25));
-}
-
-TEST_CASE("repeated forward/backward passes at one batch size allocate nothing") {
-  // Eigen's own multi-threaded GEMM allocates its packing buffers on every product:
-  // single-threaded products are the allocation-free path
-  Eigen::setNbThreads(1);
-  Rng rng(1);
-  Mlp<float> net({60, 256, 256, 2});
-  net.init_truncated_normal(rng);
-  Mat<float> X = Mat<float>::Random(256, 60), G = Mat<float>::Random(256, 2), dX;
-  net.forward(X);
-  net.backward(G, &dX);  // first pass sizes the workspaces
-  Eigen::internal::set_is_malloc_allowed(false);
-  CHECK_NOTHROW(for (int i = 0; i < 3; ++i) {
-    net.forward(X);
-    net.zero_grad();
-    net.backward(G, &dX);
-  });
-  // the guard is live in this build: an allocation under it is caught
-  CHECK_THROWS(Mat<float>(17, 17));
-  Eigen::internal::set_is_malloc_allowed(true);
-  CHECK(std::isfinite(dX.sum()));
 }
 
 TEST_CASE("truncated-normal init: within ±2/√fan_in, zero biases, truncated spread") {
