@@ -201,8 +201,8 @@ class SacFdpi : public OffPolicyAlgorithm<S> {
       lam4_.step(delta_ - kpd);
       lam4_.value = std::max(0.0, lam4_.value);
     }
-    gd1_.polyak(k().tau());
-    gd2_.polyak(k().tau());
+#pragma omp parallel for schedule(static) num_threads(k().threads()) if (k().threads() > 1)
+    for (int i = 0; i < 2; ++i) cs[i]->polyak(k().tau());
     m.put("Loss/Gd", 0.5 * lgd);
     m.put("Loss/pi_dual", lpd);
     m.put("KL/dual_primal", kdp);

@@ -142,7 +142,8 @@ class SacFpi : public OffPolicyAlgorithm<S> {
     } else {
       adapt(b, gold_);
     }
-    for (auto* c : {&q1_, &q2_, &g1_, &g2_, &r1_, &r2_}) c->polyak(k_.tau());
+#pragma omp parallel for schedule(static) num_threads(k_.threads()) if (k_.threads() > 1)
+    for (int i = 0; i < 6; ++i) cs[i]->polyak(k_.tau());
     m.put("Loss/Q", 0.5 * lq);
     m.put("Loss/G", 0.5 * lg);
     m.put("Loss/Gr", 0.5 * lr);
