@@ -46,14 +46,23 @@ struct Range {
            num(hi) + (hi_open ? ")" : "]");
   }
 };
-inline Range integer(double lo, double hi) { return {Range::Kind::Int, lo, hi}; }
-inline Range real(double lo, double hi) { return {Range::Kind::Real, lo, hi}; }       // [lo, hi]
-inline Range positive(double hi) { return {Range::Kind::Real, 0, hi, true}; }         // (0, hi]
-inline Range below(double lo, double hi) { return {Range::Kind::Real, lo, hi, false, true}; }  // [lo, hi)
-inline Range flag() { return {Range::Kind::Flag, 0, 1}; }
+inline Range make_range(Range::Kind kind, double lo, double hi, bool lo_open = false, bool hi_open = false) {
+  Range r;
+  r.kind = kind;
+  r.lo = lo;
+  r.hi = hi;
+  r.lo_open = lo_open;
+  r.hi_open = hi_open;
+  return r;
+}
+inline Range integer(double lo, double hi) { return make_range(Range::Kind::Int, lo, hi); }
+inline Range real(double lo, double hi) { return make_range(Range::Kind::Real, lo, hi); }             // [lo, hi]
+inline Range positive(double hi) { return make_range(Range::Kind::Real, 0, hi, true); }               // (0, hi]
+inline Range below(double lo, double hi) { return make_range(Range::Kind::Real, lo, hi, false, true); }  // [lo, hi)
+inline Range flag() { return make_range(Range::Kind::Flag, 0, 1); }
 // one of a few names (--set key=name), stored as the name's index
 inline Range choice(std::vector<std::string> names) {
-  Range r{Range::Kind::Choice, 0, double(names.size()) - 1};
+  Range r = make_range(Range::Kind::Choice, 0, double(names.size()) - 1);
   r.names = std::move(names);
   return r;
 }
