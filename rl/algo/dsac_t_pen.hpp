@@ -119,6 +119,7 @@ class DsacTPen : public OffPolicyAlgorithm<S> {
   }
 
   void update(const Batch<S>& b, Metrics& m) override {
+    nn::gemm::ThreadsScope team(k_.threads());  // a network alone splits its products over the threads
     k_.noise(eps_next_, b.size());
     zeta_.resize(b.size(), 2);
     for (Eigen::Index i = 0; i < zeta_.size(); ++i) zeta_.data()[i] = S(k_.rng().normal());

@@ -46,6 +46,7 @@ class Sac : public OffPolicyAlgorithm<S> {
   }
 
   void update(const Batch<S>& b, Metrics& m) override {
+    nn::gemm::ThreadsScope team(k_.threads());  // a network alone splits its products over the threads
     target(b, y_);
     nn::Critic<S>* cs[2] = {&q1_, &q2_};
     const Vec<S>* ys[2] = {&y_, &y_};

@@ -174,6 +174,7 @@ class SacFdpi : public OffPolicyAlgorithm<S> {
   }
 
   void update(const Batch<S>& b, Metrics& m) override {
+    nn::gemm::ThreadsScope team(k().threads());  // a network alone splits its products over the threads
     weights(b);
     // primal: SAC-FPI with w_p (eqs. 9–11)
     primal_.primal_update(b, &wp_, m, paper_);

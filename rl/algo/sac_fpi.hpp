@@ -125,6 +125,7 @@ class SacFpi : public OffPolicyAlgorithm<S> {
 
   // one primal update with optional weights w (SAC-FDPI: w_p = exp(L_d))
   void primal_update(const Batch<S>& b, const Vec<S>* w, Metrics& m, bool two_region) {
+    nn::gemm::ThreadsScope team(k_.threads());  // a network alone splits its products over the threads
     head_at_batch_ = false;
     k_.noise(eps_next_, b.size());
     targets(b, eps_next_);

@@ -64,6 +64,7 @@ class SacLag : public OffPolicyAlgorithm<S> {
   }
 
   void update(const Batch<S>& b, Metrics& m) override {
+    nn::gemm::ThreadsScope team(k_.threads());  // a network alone splits its products over the threads
     k_.noise(eps_next_, b.size());
     targets(b, eps_next_, yq_, yg_);
     nn::Critic<S>* cs[4] = {&q1_, &q2_, &g1_, &g2_};

@@ -5,6 +5,7 @@
 #include "rl/nn/gemm.hpp"
 
 #include <libxsmm.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -59,9 +60,32 @@ S fma_(S a, S b, S c) {
     return std::fma(a, b, c);
 }
 
+thread_local int t_threads = 1;
+
 // row-major C (m×n) (+)= op(A)·B by blocks; trans_a: A is stored k×m
 template <typename S>
+void run_serial(int m, int n, int k, const S* A, int lda, const S* B, int ldb, S* C, int ldc, bool accumulate,
+                bool trans_a);
+
+// the rows of C split over the team (outside a parallel region, for products worth it)
+template <typename S>
 void run(int m, int n, int k, const S* A, int lda, const S* B, int ldb, S* C, int ldc, bool accumulate, bool trans_a) {
+  const int team = t_threads;
+  if (team <= 1 || omp_in_parallel() || m < 2 * team || double(m) * n * k < 1e6) {
+    run_serial(m, n, k, A, lda, B, ldb, C, ldc, accumulate, trans_a);
+    return;
+  }
+#pragma omp parallel for schedule(static) num_threads(team)
+  for (int t = 0; t < team; ++t) {
+    const int r0 = int(long(m) * t / team), r1 = int(long(m) * (t + 1) / team);
+    const S* a = trans_a ? A + r0 : A + std::size_t(r0) * lda;
+    run_serial(r1 - r0, n, k, a, lda, B, ldb, C + std::size_t(r0) * ldc, ldc, accumulate, trans_a);
+  }
+}
+
+template <typename S>
+void run_serial(int m, int n, int k, const S* A, int lda, const S* B, int ldb, S* C, int ldc, bool accumulate,
+                bool trans_a) {
   if (m <= 0 || n <= 0) return;
   if (k <= 0) {
     if (!accumulate)
@@ -268,6 +292,9 @@ void tn_bf16(int m, int n, int k, const float* A, int lda, const float* B, int l
   pack_cols(k, m, A, lda, true, b);
   colmajor_bf16(n, m, kp, a, b, C, ldc, accumulate);
 }
+
+void set_threads(int n) { t_threads = n < 1 ? 1 : n; }
+int threads() { return t_threads; }
 
 std::size_t fallbacks() { return g_fallbacks.load(); }
 const char* target_arch() { return libxsmm_get_target_arch(); }

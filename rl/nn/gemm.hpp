@@ -56,6 +56,20 @@ float from_bf16(std::uint16_t b);
 // true where this CPU has bf16 kernels (AVX512-BF16); without them nn_bf16/tn_bf16 throw
 bool bf16_supported();
 
+// Threads for a product called outside an OpenMP parallel region (a network that runs
+// alone, e.g. the policy between the critics' parallel sections): its output rows are split
+// over the team. Each element is still one chain over k, so the bits do not depend on the
+// team size. Per calling thread; ThreadsScope sets it for the duration of an update.
+void set_threads(int n);
+int threads();
+struct ThreadsScope {
+  int saved;
+  explicit ThreadsScope(int n) : saved(threads()) { set_threads(n); }
+  ~ThreadsScope() { set_threads(saved); }
+  ThreadsScope(const ThreadsScope&) = delete;
+  ThreadsScope& operator=(const ThreadsScope&) = delete;
+};
+
 // blocks computed by the reference loop because libxsmm returned no kernel (0 on every
 // machine we know; the benchmarks print it)
 std::size_t fallbacks();

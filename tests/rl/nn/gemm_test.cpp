@@ -6,6 +6,7 @@
 #include <doctest/doctest.h>
 
 #include <cstring>
+#include <tuple>
 #include <vector>
 
 #include "sim/core/rng.hpp"
@@ -200,4 +201,25 @@ TEST_CASE("bf16: nn, nn with B transposed, and tn against the double product of 
   MESSAGE("worst error relative to sum |a b|: " << worst << " against the rounded operands, " << worst_fp32
                                                 << " against fp32");
   CHECK(g::fallbacks() == 0);
+}
+
+TEST_CASE("gemm: a team of threads splits the rows and gives the same bits") {
+  fdpi::sim::Rng rng(31);
+  for (auto [m, n, k] : {std::tuple{256, 256, 256}, std::tuple{257, 4, 256}, std::tuple{62, 256, 256}, std::tuple{255, 255, 62}}) {
+    CAPTURE(m);
+    auto A = random<float>(rng, std::size_t(m) * k), At = random<float>(rng, std::size_t(k) * m);
+    auto B = random<float>(rng, std::size_t(k) * n), C0 = random<float>(rng, std::size_t(m) * n);
+    auto C1 = C0, C2 = C0, D1 = C0, D2 = C0;
+    g::nn(m, n, k, A.data(), k, B.data(), n, C1.data(), n, false);
+    g::tn(m, n, k, At.data(), m, B.data(), n, D1.data(), n, true);
+    {
+      g::ThreadsScope team(2);
+      CHECK(g::threads() == 2);
+      g::nn(m, n, k, A.data(), k, B.data(), n, C2.data(), n, false);
+      g::tn(m, n, k, At.data(), m, B.data(), n, D2.data(), n, true);
+    }
+    CHECK(g::threads() == 1);
+    CHECK(same_bits(C1, C2));
+    CHECK(same_bits(D1, D2));
+  }
 }
