@@ -97,18 +97,25 @@ class LnMlp {
       Eigen::Matrix<S, Eigen::Dynamic, 1>& rs = w.rstd[l];
       nh.resize(z.rows(), z.cols());
       rs.resize(z.rows());
+      Mat<S>& y = w.y[l];
+      Mat<S>& sg = w.sg[l];
+      Mat<S>& h = w.h[l];
+      y.resize(z.rows(), z.cols());
+      sg.resize(z.rows(), z.cols());
+      h.resize(z.rows(), z.cols());
       const Eigen::Index n = z.cols();
+      const auto g = gain(l).array();
+      const auto sh = shift(l).array();
+      // row by row, so that each row's passes stay in L1
       for (Eigen::Index i = 0; i < z.rows(); ++i) {
         const S mu = z.row(i).sum() / S(n);
         const S var = (z.row(i).array() - mu).square().sum() / S(n);
         rs(i) = S(1) / std::sqrt(var + S(kLnEps));
         nh.row(i) = (z.row(i).array() - mu) * rs(i);
+        y.row(i) = (nh.row(i).array() * g + sh).matrix();
+        sg.row(i) = (S(1) / (S(1) + (-y.row(i).array()).exp())).matrix();
+        h.row(i) = (y.row(i).array() * sg.row(i).array()).matrix();
       }
-      Mat<S>& y = w.y[l];
-      y = ((nh.array().rowwise() * gain(l).array()).rowwise() + shift(l).array()).matrix();
-      Mat<S>& sg = w.sg[l];
-      sg = (S(1) / (S(1) + (-y.array()).exp())).matrix();
-      w.h[l] = (y.array() * sg.array()).matrix();
     }
     return w.z.back();
   }
