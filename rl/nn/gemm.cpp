@@ -27,39 +27,20 @@ std::atomic<std::size_t> g_fallbacks{0};
 // layers (a few rows × 2·act columns): at most 11·16·256 multiply-adds.
 constexpr int kSmallRows = 11, kSmallCols = 16;
 
+// libxsmm's kernel for column-major C (M×N) = A·op(B), beta 0 or 1
 template <typename S>
-struct Kernel;
-template <>
-struct Kernel<float> {
-  using Fn = libxsmm_smmfunction;
-  static Fn get(int M, int N, int K, int lda, int ldb, int ldc, bool beta1, bool trans_b) {
-    const libxsmm_blasint m = M, n = N, k = K, la = lda, lb = ldb, lc = ldc;
-    const float alpha = 1.f, beta = beta1 ? 1.f : 0.f;
-    const int flags = trans_b ? LIBXSMM_GEMM_FLAG_TRANS_B : LIBXSMM_GEMM_FLAG_NONE;
-    const int prefetch = LIBXSMM_GEMM_PREFETCH_NONE;
-    return libxsmm_smmdispatch(m, n, k, &la, &lb, &lc, &alpha, &beta, &flags, &prefetch);
-  }
-};
-template <>
-struct Kernel<double> {
-  using Fn = libxsmm_dmmfunction;
-  static Fn get(int M, int N, int K, int lda, int ldb, int ldc, bool beta1, bool trans_b) {
-    const libxsmm_blasint m = M, n = N, k = K, la = lda, lb = ldb, lc = ldc;
-    const double alpha = 1.0, beta = beta1 ? 1.0 : 0.0;
-    const int flags = trans_b ? LIBXSMM_GEMM_FLAG_TRANS_B : LIBXSMM_GEMM_FLAG_NONE;
-    const int prefetch = LIBXSMM_GEMM_PREFETCH_NONE;
-    return libxsmm_dmmdispatch(m, n, k, &la, &lb, &lc, &alpha, &beta, &flags, &prefetch);
-  }
-};
-
-template <typename S>
-S fma_(S a, S b, S c) {
+auto kernel(int M, int N, int K, int lda, int ldb, int ldc, bool beta1, bool trans_b) {
+  const libxsmm_blasint m = M, n = N, k = K, la = lda, lb = ldb, lc = ldc;
+  const S alpha = 1, beta = beta1 ? 1 : 0;
+  const int flags = trans_b ? LIBXSMM_GEMM_FLAG_TRANS_B : LIBXSMM_GEMM_FLAG_NONE;
+  const int prefetch = LIBXSMM_GEMM_PREFETCH_NONE;
   if constexpr (std::is_same_v<S, float>)
-    return std::fmaf(a, b, c);
+    return libxsmm_smmdispatch(m, n, k, &la, &lb, &lc, &alpha, &beta, &flags, &prefetch);
   else
-    return std::fma(a, b, c);
+    return libxsmm_dmmdispatch(m, n, k, &la, &lb, &lc, &alpha, &beta, &flags, &prefetch);
 }
 
+std::atomic<std::size_t> g_splits{0};
 thread_local int t_threads = 1;
 
 // row-major C (m×n) (+)= op(A)·B by blocks; trans_a: A is stored k×m
@@ -75,6 +56,7 @@ void run(int m, int n, int k, const S* A, int lda, const S* B, int ldb, S* C, in
     run_serial(m, n, k, A, lda, B, ldb, C, ldc, accumulate, trans_a);
     return;
   }
+  ++g_splits;
 #pragma omp parallel for schedule(static) num_threads(team)
   for (int t = 0; t < team; ++t) {
     const int r0 = int(long(m) * t / team), r1 = int(long(m) * (t + 1) / team);
@@ -104,7 +86,7 @@ void run_serial(int m, int n, int k, const S* A, int lda, const S* B, int ldb, S
         const S* b = B + std::size_t(p0) * ldb + j0;
         // column-major: c' (nb × mb) = b' (nb × kb) · op(a')
         if (!(nb <= kSmallCols && mb <= kSmallRows)) {
-          auto fn = Kernel<S>::get(nb, mb, kb, ldb, lda, ldc, beta1, trans_a);
+          auto fn = kernel<S>(nb, mb, kb, ldb, lda, ldc, beta1, trans_a);
           if (fn) {
             fn(b, a, c);
             continue;
@@ -127,7 +109,7 @@ void reference_nn(int m, int n, int k, const S* A, int lda, const S* B, int ldb,
   for (int i = 0; i < m; ++i)
     for (int j = 0; j < n; ++j) {
       S c = accumulate ? C[std::size_t(i) * ldc + j] : S(0);
-      for (int p = 0; p < k; ++p) c = fma_(A[std::size_t(i) * lda + p], B[std::size_t(p) * ldb + j], c);
+      for (int p = 0; p < k; ++p) c = std::fma(A[std::size_t(i) * lda + p], B[std::size_t(p) * ldb + j], c);
       C[std::size_t(i) * ldc + j] = c;
     }
 }
@@ -136,7 +118,7 @@ void reference_tn(int m, int n, int k, const S* A, int lda, const S* B, int ldb,
   for (int i = 0; i < m; ++i)
     for (int j = 0; j < n; ++j) {
       S c = accumulate ? C[std::size_t(i) * ldc + j] : S(0);
-      for (int p = 0; p < k; ++p) c = fma_(A[std::size_t(p) * lda + i], B[std::size_t(p) * ldb + j], c);
+      for (int p = 0; p < k; ++p) c = std::fma(A[std::size_t(p) * lda + i], B[std::size_t(p) * ldb + j], c);
       C[std::size_t(i) * ldc + j] = c;
     }
 }
@@ -297,6 +279,7 @@ void set_threads(int n) { t_threads = n < 1 ? 1 : n; }
 int threads() { return t_threads; }
 
 std::size_t fallbacks() { return g_fallbacks.load(); }
+std::size_t splits() { return g_splits.load(); }
 const char* target_arch() { return libxsmm_get_target_arch(); }
 
 }  // namespace fdpi::rl::nn::gemm

@@ -73,6 +73,8 @@ struct ThreadsScope {
 // blocks computed by the reference loop because libxsmm returned no kernel (0 on every
 // machine we know; the benchmarks print it)
 std::size_t fallbacks();
+// products whose rows were split over a team (ThreadsScope)
+std::size_t splits();
 // the instruction set libxsmm's JIT generates for on this machine ("cpx", "skx", "hsw", ...)
 const char* target_arch();
 

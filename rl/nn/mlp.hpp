@@ -245,8 +245,7 @@ class Mlp {
   Precision precision() const { return prec_; }
 
  private:
-  // d ← d ⊙ f'(z_l): ReLU' = 1[z > 0], tanh' = 1 − tanh²
-  // ReLU' = 1[h > 0] (h = max(z, 0), so h > 0 exactly where z > 0), tanh' = 1 − h².
+  // d ← d ⊙ f'(z_l): ReLU' = 1[h > 0] (h = max(z, 0), so h > 0 exactly where z > 0), tanh' = 1 − h².
   // (plain loops, one pass, vectorised; a masked ReLU' entry is +0 whatever the sign of d)
   void activation_grad(int l, Mat<Scalar>& d) const {
     const Scalar* h = work_[cur_].h[l].data();
@@ -260,20 +259,21 @@ class Mlp {
       for (Eigen::Index i = 0; i < n; ++i) dd[i] *= Scalar(1) - h[i] * h[i];
     }
   }
-  // h ← f(h + b), per row, in place
+  // h ← f(h + b), in place
   void bias_act(int l, Mat<Scalar>& h) const {
     const int cols = sizes_[l + 1];
     const Scalar* bb = &params_[b_offset_[l]];
+    if (act_ == Activation::Tanh) {  // Eigen's vectorised tanh (a scalar std::tanh loop cost 6x)
+      h.rowwise() += Eigen::Map<const Eigen::Matrix<Scalar, 1, Eigen::Dynamic>>(bb, cols);
+      h = h.array().tanh().matrix();
+      return;
+    }
     for (Eigen::Index r = 0; r < h.rows(); ++r) {
       Scalar* hr = h.data() + r * cols;
-      if (act_ == Activation::ReLU) {
 #pragma omp simd
-        for (int j = 0; j < cols; ++j) {
-          const Scalar z = hr[j] + bb[j];
-          hr[j] = z > Scalar(0) ? z : Scalar(0);
-        }
-      } else {
-        for (int j = 0; j < cols; ++j) hr[j] = std::tanh(hr[j] + bb[j]);
+      for (int j = 0; j < cols; ++j) {
+        const Scalar z = hr[j] + bb[j];
+        hr[j] = z > Scalar(0) ? z : Scalar(0);
       }
     }
   }

@@ -212,12 +212,14 @@ TEST_CASE("gemm: a team of threads splits the rows and gives the same bits") {
     auto C1 = C0, C2 = C0, D1 = C0, D2 = C0;
     g::nn(m, n, k, A.data(), k, B.data(), n, C1.data(), n, false);
     g::tn(m, n, k, At.data(), m, B.data(), n, D1.data(), n, true);
+    const std::size_t before = g::splits();
     {
       g::ThreadsScope team(2);
       CHECK(g::threads() == 2);
       g::nn(m, n, k, A.data(), k, B.data(), n, C2.data(), n, false);
       g::tn(m, n, k, At.data(), m, B.data(), n, D2.data(), n, true);
     }
+    if (long(m) * n * k >= 1'000'000) CHECK(g::splits() == before + 2);  // the team did split them
     CHECK(g::threads() == 1);
     CHECK(same_bits(C1, C2));
     CHECK(same_bits(D1, D2));
