@@ -49,11 +49,11 @@ commands:
                                     numeric platform, bit for bit (exit 1 when one moved)
   analyze random-walk [--p LIST] [--L LIST] [--samples N] [--gamma LIST] [--K LIST] [--csv FILE]
                                     the paper's Appendix A.3 walk beside its closed forms
-  analyze feasibility DIR [--states N] [--deterministic] [--tail T] [--out DIR]
+  analyze feasibility DIR [--states N] [--deterministic] [--tail T] [--out DIR] [--snapshot]
                                     learned max(G1,G2) against the true CDF of rollouts
   analyze violation DIR... [--svg FILE]
                                     replay violation share over the last 10 % of training
-  analyze trajectories DIR [--seed S] [--out FILE.svg]
+  analyze trajectories DIR [--seed S] [--out FILE.svg] [--snapshot]
                                     SAC-FDPI's primal and dual policies from one start
   algos                             the algorithms, their settings, defaults and ranges
   scripted-table [--episodes N] [--seed S] [--csv FILE] [--threads T] [--env ID]

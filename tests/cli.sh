@@ -161,6 +161,20 @@ expect analyze-feas "true g <= eps"
 python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert j['all']['n']==3000" "$tmp/fd/analysis/feasibility.json" \
   || { echo "FAIL analyze-feas: json"; fail=1; }
 check analyze-traj 0 "$FDPI" analyze trajectories "$tmp/fd" --steps 300
+# --snapshot: the newest state checkpoint (at 2800 of 3000 here) gives what a trial that ended there gives
+check analyze-feas-unfinished 2 "$FDPI" analyze feasibility "$tmp/fd/state"
+check analyze-snap 0 "$FDPI" analyze feasibility "$tmp/fd" --states 3000 --snapshot --out "$tmp/snap"
+expect analyze-snap "state checkpoint at sample 2800 of 3000"
+check run-fdpi-2800 0 "$FDPI" run --algo sac-fdpi --env SafetyPointGoal1-v0 --steps 2800 --out "$tmp/fd2800" $small
+check analyze-feas-2800 0 "$FDPI" analyze feasibility "$tmp/fd2800" --states 3000
+python3 -c "import json,sys; a,b=(json.load(open(f)) for f in sys.argv[1:]); assert a['all']==b['all'] and a['at_step']==2800, (a['all'],b['all'])" \
+  "$tmp/snap/feasibility.json" "$tmp/fd2800/analysis/feasibility.json" || { echo "FAIL analyze-snap: differs from the 2800-step trial"; fail=1; }
+mkdir -p "$tmp/unfinished" && cp "$tmp/fd/config.json" "$tmp/unfinished/"
+check analyze-feas-nofinal 2 "$FDPI" analyze feasibility "$tmp/unfinished"
+expect analyze-feas-nofinal "has not finished; --snapshot"
+check analyze-snap-none 2 "$FDPI" analyze feasibility "$tmp/unfinished" --snapshot
+expect analyze-snap-none "holds no state checkpoint"
+check analyze-traj-snap 0 "$FDPI" analyze trajectories "$tmp/fd" --steps 300 --snapshot --out "$tmp/snap/t.svg"
 check analyze-viol 0 "$FDPI" analyze violation "$tmp/fd" --svg "$tmp/v.svg"
 want=$(python3 -c "
 import csv, math, sys

@@ -42,7 +42,7 @@ template <typename S>
 class SacCommon {
  public:
   // which member of a twin a reduced value came from
-  enum class Reduce { Min, Max };
+  enum class Reduce { Min, Max, Mean };
   struct Twin {
     nn::Critic<S>* a;
     nn::Critic<S>* b;
@@ -111,7 +111,10 @@ class SacCommon {
     twin_gap_ = 0;
     for (Eigen::Index i = 0; i < out.size(); ++i) {
       twin_gap_ += std::abs(double(out(i)) - double((*y[1])(i, t.col)));
-      out(i) = t.op == Reduce::Min ? std::min(out(i), (*y[1])(i, t.col)) : std::max(out(i), (*y[1])(i, t.col));
+      const S other = (*y[1])(i, t.col);
+      out(i) = t.op == Reduce::Min   ? std::min(out(i), other)
+               : t.op == Reduce::Max ? std::max(out(i), other)
+                                     : S(0.5) * (out(i) + other);
     }
     twin_gap_ /= double(std::max<Eigen::Index>(1, out.size()));
   }

@@ -107,6 +107,7 @@ class OffPolicyTrainer final : public Trainer {
            const SafePoint& pause = {});
   void persist(sim::StateIO& io) override;
   RecordRing* replay() override { return &buffer_; }
+  long steps() const { return steps_; }  // samples taken so far
 
  private:
   EvalRow evaluate(long steps, long updates);

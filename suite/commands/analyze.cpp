@@ -17,6 +17,7 @@
 #include "rl/algo/registry.hpp"
 #include "rl/analysis/feasibility.hpp"
 #include "rl/analysis/random_walk.hpp"
+#include "rl/train/checkpoint.hpp"
 #include "rl/train/off_policy.hpp"
 #include "sim/core/registry.hpp"
 #include "sim/nav/nav_env.hpp"
@@ -122,13 +123,16 @@ int random_walk(const std::vector<std::string>& argv) {
   return 0;
 }
 
-// the FPI-family learner of a finished run folder, its parameters loaded
+// the FPI-family learner of a run folder with its parameters loaded: the final ones
+// (checkpoint.bin of a finished trial), or with `snapshot` those of the trial's newest
+// state checkpoint (state/checkpoint.bin of a running or interrupted trial)
 struct LoadedRun {
   RunInfo info;
   const sim::EnvSpec* spec = nullptr;
   std::unique_ptr<rl::OffPolicyAlgorithm<float>> algo;
+  long at_step = -1;  // the snapshot's sample count (-1: the final parameters)
 };
-LoadedRun load_learner(const fs::path& dir, const std::string& cmd) {
+LoadedRun load_learner(const fs::path& dir, const std::string& cmd, bool snapshot) {
   LoadedRun r;
   r.info = read_run(dir);
   if (rl::is_on_policy(r.info.algo) || rl::is_fcsrl(r.info.algo))
@@ -138,7 +142,29 @@ LoadedRun load_learner(const fs::path& dir, const std::string& cmd) {
   r.spec = &e->spec;
   Eigen::setNbThreads(1);
   r.algo = rl::make_algorithm(r.info.algo, r.spec->obs_dim, r.spec->act_dim, r.info.settings, 1);
-  load_params(dir, r.algo->parameters());
+  if (!snapshot) {
+    if (!fs::exists(dir / "checkpoint.bin"))
+      throw UsageError(cmd + ": " + dir.string() + " has no final parameters (checkpoint.bin): the trial has not "
+                       "finished; --snapshot analyses its newest state checkpoint instead");
+    load_params(dir, r.algo->parameters());
+    return r;
+  }
+  // the trainer's whole state as the resume reads it, without the replay's records
+  rl::TrialStore store(dir / "state");
+  if (!store.has_checkpoint()) throw UsageError(cmd + ": " + (dir / "state").string() + " holds no state checkpoint");
+  std::string note;
+  const auto payload = store.load(note);
+  if (!note.empty()) std::fprintf(stderr, "warning: %s\n", note.c_str());
+  rl::OffPolicyTrainer trainer(r.info.env, *r.algo, r.info.settings, r.info.seed);
+  sim::StateIO in(*payload);
+  store.read_position(in);
+  uint64_t csv_bytes = 0;
+  in.val("csv.bytes", csv_bytes);
+  trainer.persist(in);
+  if (!in.at_end()) throw sim::StateError("checkpoint has data the code does not read (another version?)");
+  r.at_step = trainer.steps();
+  std::printf("%s: the state checkpoint at sample %ld of %.0f (not the final policy)\n", dir.c_str(), r.at_step,
+              double(r.info.settings["steps"]));
   return r;
 }
 
@@ -146,8 +172,8 @@ int feasibility(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi analyze feasibility: name a run folder");
   const fs::path dir(argv[0]);
   const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"states", "seed", "tail", "out", "epsilon"},
-                  {"deterministic"}, "fdpi analyze feasibility");
-  LoadedRun run = load_learner(dir, "fdpi analyze feasibility");
+                  {"deterministic", "snapshot"}, "fdpi analyze feasibility");
+  LoadedRun run = load_learner(dir, "fdpi analyze feasibility", args.has("snapshot"));
   {
     rl::nn::Mat<float> X = rl::nn::Mat<float>::Zero(1, run.spec->obs_dim), U = rl::nn::Mat<float>::Zero(1, run.spec->act_dim);
     Eigen::VectorXf g;
@@ -232,6 +258,8 @@ int feasibility(const std::vector<std::string>& argv) {
     j["algo"] = run.info.algo;
     j["env"] = run.info.env;
     j["seed"] = run.info.seed;
+    j["parameters"] = run.at_step < 0 ? "final" : "state checkpoint";
+    if (run.at_step >= 0) j["at_step"] = run.at_step;
     j["states"] = s.n;
     j["episodes"] = episodes;
     j["policy"] = det ? "deterministic" : "stochastic";
@@ -345,9 +373,9 @@ int violation(const std::vector<std::string>& argv) {
 int trajectories(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi analyze trajectories: name a run folder");
   const fs::path dir(argv[0]);
-  const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"seed", "out", "steps"}, {},
+  const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"seed", "out", "steps"}, {"snapshot"},
                   "fdpi analyze trajectories");
-  LoadedRun run = load_learner(dir, "fdpi analyze trajectories");
+  LoadedRun run = load_learner(dir, "fdpi analyze trajectories", args.has("snapshot"));
   if (!run.algo->has_dual())
     throw UsageError("fdpi analyze trajectories: " + run.info.algo + " has no dual policy (SAC-FDPI)");
   const uint64_t seed = args.seed("seed", 0);

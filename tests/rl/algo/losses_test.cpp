@@ -136,6 +136,31 @@ TEST_CASE("CDF loss with importance weights (eq. 9) and its clipped target") {
   check_grad(a.g1().net().params(), gg, [&] { return a.common().mse(a.g1(), b, y, &w, false); });
 }
 
+TEST_CASE("g_target: the G target's twin reduction is max (reference), mean or min, by hand") {
+  const Batch<double> b = batch(12, 0.3);
+  double gap = 0;
+  for (const char* name : {"max", "mean", "min"}) {
+    Settings s = small(sac_fpi_settings());
+    s.set(std::string("g_target=") + name, "test");
+    SacFpi<double> a(kObs, kAct, s, 11);  // the same seed: the same twins whatever the reduction
+    a.targets(b, noise(13));
+    const Vec<double>& y = a.target_g();
+    Vec<double> g1 = a.g1().forward_target(b.x2, a.common().next_action()).col(0);
+    Vec<double> g2 = a.g2().forward_target(b.x2, a.common().next_action()).col(0);
+    for (int i = 0; i < kB; ++i) {
+      const double red = std::string(name) == "max"    ? std::max(g1(i), g2(i))
+                         : std::string(name) == "mean" ? 0.5 * (g1(i) + g2(i))
+                                                       : std::min(g1(i), g2(i));
+      const double expect = b.c(i) + (1 - b.d(i)) * (1 - b.c(i)) * 0.97 * std::clamp(red, 0.0, 1.0);
+      CHECK(y(i) == doctest::Approx(expect).epsilon(1e-12));
+      gap = std::max(gap, std::abs(g1(i) - g2(i)));
+    }
+  }
+  CHECK(gap > 1e-3);  // the twins differ, so the three reductions are told apart
+  Settings bad = small(sac_fpi_settings());
+  CHECK_THROWS_WITH_AS(bad.set("g_target=median", "test"), doctest::Contains("mean (1)"), std::exception);
+}
+
 TEST_CASE("FPI four-region policy loss: every region present, gradient by finite differences") {
   // probe the G values of this seed to place ε and c_g so that all four regions occur
   Settings s = small(sac_fpi_settings());
