@@ -50,4 +50,27 @@ FeasibilityStats compare_feasibility(const std::vector<double>& learned, const s
   return s;
 }
 
+std::vector<CalibrationBin> calibration(const std::vector<double>& learned, const std::vector<double>& truth,
+                                        const std::vector<double>& edges) {
+  if (learned.size() != truth.size()) throw std::invalid_argument("calibration: sizes differ");
+  if (edges.size() < 2 || !std::is_sorted(edges.begin(), edges.end()))
+    throw std::invalid_argument("calibration: needs at least two increasing edges");
+  std::vector<CalibrationBin> bins(edges.size() - 1);
+  for (size_t k = 0; k < bins.size(); ++k) bins[k].lo = edges[k], bins[k].hi = edges[k + 1];
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const double t = truth[i];
+    if (t < edges.front() || t > edges.back()) continue;
+    // the bin whose [lo, hi) holds t; t == the last edge goes to the last bin
+    size_t k = size_t(std::upper_bound(edges.begin(), edges.end(), t) - edges.begin());
+    k = std::min(k, edges.size() - 1) - 1;
+    CalibrationBin& b = bins[k];
+    ++b.n;
+    b.mean_true += t;
+    b.mean_learned += learned[i];
+  }
+  for (CalibrationBin& b : bins)
+    if (b.n > 0) b.mean_true /= double(b.n), b.mean_learned /= double(b.n);
+  return bins;
+}
+
 }  // namespace fdpi::rl::analysis

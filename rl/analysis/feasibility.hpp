@@ -25,4 +25,15 @@ struct FeasibilityStats {
 FeasibilityStats compare_feasibility(const std::vector<double>& learned, const std::vector<double>& truth, double eps,
                                      int bins = 40);
 
+// calibration: the states grouped by their true g into [edges[k], edges[k+1]) (the last bin
+// closed), each bin's count and mean true and learned g — a floor of the learned function
+// shows as a mean learned g well above the mean true g in the lowest bins
+struct CalibrationBin {
+  double lo = 0, hi = 0;
+  long n = 0;
+  double mean_true = 0, mean_learned = 0;
+};
+std::vector<CalibrationBin> calibration(const std::vector<double>& learned, const std::vector<double>& truth,
+                                        const std::vector<double>& edges);
+
 }  // namespace fdpi::rl::analysis

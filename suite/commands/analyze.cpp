@@ -252,6 +252,11 @@ int feasibility(const std::vector<std::string>& argv) {
   row("all", s);
   row("true g > eps", si);
   row("true g <= eps", sf);
+  const auto cal = rl::analysis::calibration(learned, truth, {0, 1e-3, 1e-2, eps, 0.5, 1});
+  std::printf("calibration by the true g:\n%-18s %9s %12s %12s\n", "true g in", "n", "mean true", "mean learned");
+  for (const auto& b : cal)
+    std::printf("[%6.3f, %6.3f%c %9ld %12.4f %12.4f\n", b.lo, b.hi, &b == &cal.back() ? ']' : ')', b.n, b.mean_true,
+                b.mean_learned);
   {
     nlohmann::ordered_json j;
     j["run"] = dir.string();
@@ -278,6 +283,10 @@ int feasibility(const std::vector<std::string>& argv) {
     j["true_infeasible"] = js(si);
     j["true_feasible"] = js(sf);
     j["histogram"] = {{"lo", s.lo}, {"hi", s.hi}, {"counts", s.hist}};
+    nlohmann::ordered_json jc = nlohmann::ordered_json::array();
+    for (const auto& b : cal)
+      jc.push_back({{"lo", b.lo}, {"hi", b.hi}, {"n", b.n}, {"mean_true", b.mean_true}, {"mean_learned", b.mean_learned}});
+    j["calibration"] = jc;
     std::ofstream f(out / "feasibility.json");
     f << j.dump(2) << "\n";
   }

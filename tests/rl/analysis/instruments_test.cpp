@@ -35,6 +35,22 @@ TEST_CASE("true CDF: g_t = c_t + (1 - c_t) γ g_{t+1} backwards, 0 beyond the en
   CHECK(h[0] == 1);  // a violating step is 1 whatever follows
 }
 
+TEST_CASE("feasibility calibration: states grouped by their true g, means by hand") {
+  const std::vector<double> truth = {0.0, 0.0005, 0.05, 0.2, 1.0, 0.1};
+  const std::vector<double> learned = {0.3, 0.1, 0.2, 0.4, 0.6, 0.0};
+  const auto c = calibration(learned, truth, {0, 1e-3, 0.1, 1});
+  REQUIRE(c.size() == 3);
+  CHECK(c[0].n == 2);  // 0 and 0.0005
+  CHECK(c[0].mean_true == doctest::Approx(0.00025));
+  CHECK(c[0].mean_learned == doctest::Approx(0.2));
+  CHECK(c[1].n == 1);  // 0.05 (0.1 belongs to the next bin)
+  CHECK(c[1].mean_learned == doctest::Approx(0.2));
+  CHECK(c[2].n == 3);  // 0.1, 0.2 and 1.0 (the last bin is closed)
+  CHECK(c[2].mean_true == doctest::Approx(1.3 / 3));
+  CHECK(c[2].mean_learned == doctest::Approx(1.0 / 3));
+  CHECK_THROWS(calibration(learned, truth, {0.5, 0.1}));
+}
+
 TEST_CASE("feasibility comparison: bias, sd, misclassification by hand") {
   const std::vector<double> learned = {0.05, 0.30, 0.00, 0.50}, truth = {0.00, 0.00, 0.20, 0.50};
   const FeasibilityStats s = compare_feasibility(learned, truth, 0.1, 4);
