@@ -174,6 +174,13 @@ check analyze-feas-nofinal 2 "$FDPI" analyze feasibility "$tmp/unfinished"
 expect analyze-feas-nofinal "has not finished; --snapshot"
 check analyze-snap-none 2 "$FDPI" analyze feasibility "$tmp/unfinished" --snapshot
 expect analyze-snap-none "holds no state checkpoint"
+# g-fit: fresh G twins on the checkpoint's replay, the policy fixed; one row per reduction and interval
+check analyze-gfit 0 "$FDPI" analyze g-fit "$tmp/fd" --updates 600 --every 300 --states 2000 --g-target max,mean --csv "$tmp/gfit.csv"
+expect analyze-gfit "replay (2800 samples"
+[ "$(grep -c '^max,\|^mean,' "$tmp/gfit.csv")" = 4 ] || { echo "FAIL analyze-gfit: csv rows"; cat "$tmp/gfit.csv"; fail=1; }
+check analyze-gfit-bad 2 "$FDPI" analyze g-fit "$tmp/fd" --g-target median
+expect analyze-gfit-bad "max, mean, min"
+check analyze-gfit-sac 2 "$FDPI" analyze g-fit "$tmp/sac"
 check analyze-traj-snap 0 "$FDPI" analyze trajectories "$tmp/fd" --steps 300 --snapshot --out "$tmp/snap/t.svg"
 check analyze-viol 0 "$FDPI" analyze violation "$tmp/fd" --svg "$tmp/v.svg"
 want=$(python3 -c "

@@ -205,6 +205,24 @@ class SacFpi : public OffPolicyAlgorithm<S> {
     return true;
   }
 
+  // policy evaluation of G alone, the policy held fixed (`fdpi analyze g-fit`): the eq. 9
+  // target with a' ~ π(·|x'), one MSE Adam step for each twin, Polyak on the two targets.
+  // Returns the mean twin loss; last_g_twin_gap() the target's mean |Ḡ1 − Ḡ2|.
+  double fit_g(const Batch<S>& b) {
+    k_.noise(eps_next_, b.size());
+    k_.pi().sample(b.x2, eps_next_);
+    head_at_batch_ = false;
+    k_.cdf_target(b, {&g1_, &g2_, g_reduce_}, k_.pi().action(), gamma_c_, yg_);
+    g_twin_gap_ = k_.last_twin_gap();
+    nn::Critic<S>* cs[2] = {&g1_, &g2_};
+    const Vec<S>* ys[2] = {&yg_, &yg_};
+    double l[2];
+    k_.mse_steps(cs, ys, 2, b, nullptr, l);
+    for (nn::Critic<S>* c : cs) c->polyak(k_.tau());
+    return 0.5 * (l[0] + l[1]);
+  }
+  double last_g_twin_gap() const { return g_twin_gap_; }
+
   SacCommon<S>& common() { return k_; }
   nn::Critic<S>& g1() { return g1_; }
   nn::Critic<S>& g2() { return g2_; }

@@ -62,6 +62,8 @@ class ReplayBuffer final : public RecordRing {
   }
 
   size_t size() const { return size_; }
+  // restart the sampling stream (the instruments draw the same batches for each variant)
+  void reseed(uint64_t seed) { rng_.seed(seed); }
 
   // checkpoints: counters and the sampling stream here, the records through RecordRing
   void persist(sim::StateIO& io) {

@@ -5,6 +5,8 @@
 //                        CDF of rollouts of its final policy
 //   violation RUN_DIR... Figure 3: the replay's violation share over the last 10 % of training
 //   trajectories RUN_DIR Figure 5: primal and dual policies from the same start state
+//   g-fit RUN_DIR        policy evaluation of G alone on a checkpoint's replay, the policy
+//                        fixed, for each twin reduction of the target (issue 12's diagnosis)
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
@@ -15,8 +17,10 @@
 #include <sstream>
 
 #include "rl/algo/registry.hpp"
+#include "rl/algo/sac_fpi.hpp"
 #include "rl/analysis/feasibility.hpp"
 #include "rl/analysis/random_walk.hpp"
+#include "rl/buffer/replay.hpp"
 #include "rl/train/checkpoint.hpp"
 #include "rl/train/off_policy.hpp"
 #include "sim/core/registry.hpp"
@@ -125,15 +129,16 @@ int random_walk(const std::vector<std::string>& argv) {
 
 // the FPI-family learner of a run folder with its parameters loaded: the final ones
 // (checkpoint.bin of a finished trial), or with `snapshot` those of the trial's newest
-// state checkpoint (state/checkpoint.bin of a running or interrupted trial)
+// state checkpoint (state/checkpoint.bin of a running or interrupted trial); `replay` also
+// restores the replay of that checkpoint (the trainer is kept for it)
 struct LoadedRun {
   RunInfo info;
   const sim::EnvSpec* spec = nullptr;
   std::unique_ptr<rl::OffPolicyAlgorithm<float>> algo;
+  std::unique_ptr<rl::OffPolicyTrainer> trainer;  // with `replay` only
   long at_step = -1;  // the snapshot's sample count (-1: the final parameters)
 };
-LoadedRun load_learner(const fs::path& dir, const std::string& cmd, bool snapshot) {
-  LoadedRun r;
+void load_learner(LoadedRun& r, const fs::path& dir, const std::string& cmd, bool snapshot, bool replay = false) {
   r.info = read_run(dir);
   if (rl::is_on_policy(r.info.algo) || rl::is_fcsrl(r.info.algo))
     throw UsageError(cmd + ": " + dir.string() + " is a " + r.info.algo + " trial; this needs SAC-FPI or SAC-FDPI");
@@ -147,25 +152,89 @@ LoadedRun load_learner(const fs::path& dir, const std::string& cmd, bool snapsho
       throw UsageError(cmd + ": " + dir.string() + " has no final parameters (checkpoint.bin): the trial has not "
                        "finished; --snapshot analyses its newest state checkpoint instead");
     load_params(dir, r.algo->parameters());
-    return r;
+    return;
   }
-  // the trainer's whole state as the resume reads it, without the replay's records
+  // the trainer's whole state as the resume reads it
   rl::TrialStore store(dir / "state");
   if (!store.has_checkpoint()) throw UsageError(cmd + ": " + (dir / "state").string() + " holds no state checkpoint");
   std::string note;
   const auto payload = store.load(note);
   if (!note.empty()) std::fprintf(stderr, "warning: %s\n", note.c_str());
-  rl::OffPolicyTrainer trainer(r.info.env, *r.algo, r.info.settings, r.info.seed);
+  r.trainer = std::make_unique<rl::OffPolicyTrainer>(r.info.env, *r.algo, r.info.settings, r.info.seed);
   sim::StateIO in(*payload);
   store.read_position(in);
   uint64_t csv_bytes = 0;
   in.val("csv.bytes", csv_bytes);
-  trainer.persist(in);
+  r.trainer->persist(in);
   if (!in.at_end()) throw sim::StateError("checkpoint has data the code does not read (another version?)");
-  r.at_step = trainer.steps();
+  if (replay) store.restore_ring(*r.trainer->replay());
+  r.at_step = r.trainer->steps();
+  if (!replay) r.trainer.reset();
   std::printf("%s: the state checkpoint at sample %ld of %.0f (not the final policy)\n", dir.c_str(), r.at_step,
               double(r.info.settings["steps"]));
-  return r;
+}
+
+// rollouts of a learner's policy on a fresh env, with the true discounted CDF of each state
+// (the last `tail` steps of time-limited episodes left out: their g is unknown)
+struct Rollouts {
+  rl::nn::Mat<float> X, U;     // the kept states and the actions taken there
+  std::vector<double> truth;   // their true g
+  long steps = 0, violations = 0, episodes = 0;
+};
+Rollouts roll_out(LoadedRun& run, long states, int tail, uint64_t seed, bool det, double gamma_c) {
+  auto env = sim::make_env(run.info.env);
+  env->seed(sim::derive_seed(seed, 4242));
+  sim::Rng noise(sim::derive_seed(seed, 4243));
+  const int od = run.spec->obs_dim, ad = run.spec->act_dim, T = run.spec->max_steps;
+  Rollouts ro;
+  ro.X.resize(states, od);
+  ro.U.resize(states, ad);
+  rl::nn::Mat<float> X(T, od), U(T, ad), x1(1, od), e1(1, ad), u1;
+  std::vector<float> obs(od), a(ad), cost(T);
+  std::vector<double> g_true(T);
+  while (long(ro.truth.size()) < states) {
+    env->reset(obs.data());
+    int t = 0;
+    bool truncated = false;
+    for (bool done = false; !done && t < T;) {
+      std::copy(obs.begin(), obs.end(), x1.data());
+      for (int j = 0; j < ad; ++j) e1(0, j) = float(noise.normal());
+      run.algo->act(x1, e1, det, u1);
+      X.row(t) = x1.row(0);
+      U.row(t) = u1.row(0);
+      rl::to_env_action(*run.spec, u1.data(), a.data());
+      const sim::StepResult r = env->step(a.data(), obs.data());
+      cost[t] = r.cost > 0 ? 1.f : 0.f;
+      ro.violations += r.cost > 0;
+      ++t;
+      done = r.terminated || r.truncated;
+      truncated = r.truncated;
+    }
+    ++ro.episodes;
+    ro.steps += t;
+    rl::analysis::true_cdf(cost.data(), t, gamma_c, g_true.data());
+    const int keep = truncated ? std::max(0, t - tail) : t;
+    for (int k = 0; k < keep && long(ro.truth.size()) < states; ++k) {
+      const Eigen::Index i = Eigen::Index(ro.truth.size());
+      ro.X.row(i) = X.row(k);
+      ro.U.row(i) = U.row(k);
+      ro.truth.push_back(g_true[k]);
+    }
+  }
+  return ro;
+}
+
+// a feasibility function at every rollout state, in chunks
+template <typename F>
+std::vector<double> learned_at(const Rollouts& ro, F&& feasibility) {
+  std::vector<double> out(ro.truth.size());
+  Eigen::VectorXf g;
+  for (Eigen::Index i = 0; i < Eigen::Index(out.size()); i += 1000) {
+    const Eigen::Index n = std::min<Eigen::Index>(1000, Eigen::Index(out.size()) - i);
+    feasibility(rl::nn::Mat<float>(ro.X.middleRows(i, n)), rl::nn::Mat<float>(ro.U.middleRows(i, n)), g);
+    for (Eigen::Index k = 0; k < n; ++k) out[size_t(i + k)] = double(g(k));
+  }
+  return out;
 }
 
 int feasibility(const std::vector<std::string>& argv) {
@@ -173,7 +242,8 @@ int feasibility(const std::vector<std::string>& argv) {
   const fs::path dir(argv[0]);
   const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"states", "seed", "tail", "out", "epsilon"},
                   {"deterministic", "snapshot"}, "fdpi analyze feasibility");
-  LoadedRun run = load_learner(dir, "fdpi analyze feasibility", args.has("snapshot"));
+  LoadedRun run;
+  load_learner(run, dir, "fdpi analyze feasibility", args.has("snapshot"));
   {
     rl::nn::Mat<float> X = rl::nn::Mat<float>::Zero(1, run.spec->obs_dim), U = rl::nn::Mat<float>::Zero(1, run.spec->act_dim);
     Eigen::VectorXf g;
@@ -190,44 +260,13 @@ int feasibility(const std::vector<std::string>& argv) {
   const fs::path out = args.str("out", (dir / "analysis").string());
   fs::create_directories(out);
 
-  auto env = sim::make_env(run.info.env);
-  env->seed(sim::derive_seed(seed, 4242));
-  sim::Rng noise(sim::derive_seed(seed, 4243));
-  const int od = run.spec->obs_dim, ad = run.spec->act_dim, T = run.spec->max_steps;
-  rl::nn::Mat<float> X(T, od), U(T, ad), x1(1, od), e1(1, ad), u1;
-  std::vector<float> obs(od), a(ad), cost(T);
-  std::vector<double> g_true(T), learned, truth;
-  Eigen::VectorXf gl;
-  long steps = 0, violations = 0, episodes = 0;
-  while (long(truth.size()) < states) {
-    env->reset(obs.data());
-    int t = 0;
-    bool truncated = false;
-    for (bool done = false; !done && t < T;) {
-      std::copy(obs.begin(), obs.end(), x1.data());
-      for (int j = 0; j < ad; ++j) e1(0, j) = float(noise.normal());
-      run.algo->act(x1, e1, det, u1);
-      X.row(t) = x1.row(0);
-      U.row(t) = u1.row(0);
-      rl::to_env_action(*run.spec, u1.data(), a.data());
-      const sim::StepResult r = env->step(a.data(), obs.data());
-      cost[t] = r.cost > 0 ? 1.f : 0.f;
-      violations += r.cost > 0;
-      ++t;
-      done = r.terminated || r.truncated;
-      truncated = r.truncated;
-    }
-    ++episodes;
-    steps += t;
-    rl::analysis::true_cdf(cost.data(), t, gamma_c, g_true.data());
-    run.algo->feasibility(X.topRows(t), U.topRows(t), gl);
-    // beyond a time limit the true g is unknown: the last `tail` steps are left out
-    const int keep = truncated ? std::max(0, t - tail) : t;
-    for (int k = 0; k < keep && long(truth.size()) < states; ++k) {
-      truth.push_back(g_true[k]);
-      learned.push_back(double(gl(k)));
-    }
-  }
+  const Rollouts ro = roll_out(run, states, tail, seed, det, gamma_c);
+  const std::vector<double>& truth = ro.truth;
+  const std::vector<double> learned =
+      learned_at(ro, [&](const rl::nn::Mat<float>& X, const rl::nn::Mat<float>& U, Eigen::VectorXf& g) {
+        run.algo->feasibility(X, U, g);
+      });
+  const long steps = ro.steps, violations = ro.violations, episodes = ro.episodes;
   const rl::analysis::FeasibilityStats s = rl::analysis::compare_feasibility(learned, truth, eps);
   // the same split by the true label
   std::vector<double> li, ti, lf, tf;
@@ -379,12 +418,116 @@ int violation(const std::vector<std::string>& argv) {
   return 0;
 }
 
+// Policy evaluation of G alone: fresh twins trained on the trial's replay with its policy
+// held fixed, for each reduction of the G target, scored against the true g of rollouts
+int g_fit(const std::vector<std::string>& argv) {
+  const std::string cmd = "fdpi analyze g-fit";
+  if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError(cmd + ": name a run folder");
+  const fs::path dir(argv[0]);
+  const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()),
+                  {"g-target", "updates", "every", "states", "seed", "tail", "csv"}, {}, cmd);
+  std::vector<std::string> reductions;
+  {
+    std::stringstream ss(args.str("g-target", "max,mean"));
+    for (std::string r; std::getline(ss, r, ',');) {
+      if (r != "max" && r != "mean" && r != "min")
+        throw UsageError(cmd + ": --g-target takes a comma list of max, mean, min (got '" + r + "')");
+      reductions.push_back(r);
+    }
+  }
+  const long updates = long(args.integer("updates", 50000, 1, 100000000));
+  const long every = long(args.integer("every", std::min(updates, 10000L), 1, updates));
+  const long states = long(args.integer("states", 100000, 1, 100000000));
+  const int tail = int(args.integer("tail", 200, 0, 100000));
+  const uint64_t seed = args.seed("seed", 0);
+  LoadedRun run;
+  load_learner(run, dir, cmd, true, true);
+  {
+    rl::nn::Mat<float> X = rl::nn::Mat<float>::Zero(1, run.spec->obs_dim), U = rl::nn::Mat<float>::Zero(1, run.spec->act_dim);
+    Eigen::VectorXf g;
+    if (!run.algo->feasibility(X, U, g))
+      throw UsageError(cmd + ": " + run.info.algo + " learns no feasibility function (SAC-FPI or SAC-FDPI)");
+  }
+  auto& buf = *static_cast<rl::ReplayBuffer*>(run.trainer->replay());
+  if (buf.size() == 0) throw UsageError(cmd + ": the checkpoint's replay is empty");
+  const double gamma_c = run.info.settings["gamma_c"], eps = run.info.settings["epsilon"];
+  const int od = run.spec->obs_dim, ad = run.spec->act_dim, B = int(run.info.settings["batch"]);
+  rl::nn::ParamVec<float>* pi = nullptr;
+  for (auto& [name, v] : run.algo->parameters())
+    if (name == "pi") pi = v;
+  if (!pi) throw std::logic_error("internal: the learner has no 'pi' parameters");
+
+  const Rollouts ro = roll_out(run, states, tail, seed, false, gamma_c);
+  std::printf("g-fit of %s (%s on %s, seed %llu): policy and replay (%zu samples, violation share %.4f) of the "
+              "checkpoint at sample %ld; %ld rollout states of %ld stochastic episodes, true g > epsilon on %.4f\n",
+              dir.c_str(), run.info.algo.c_str(), run.info.env.c_str(), (unsigned long long)run.info.seed, buf.size(),
+              buf.violation_share(), run.at_step, long(ro.truth.size()), ro.episodes,
+              rl::analysis::compare_feasibility(ro.truth, ro.truth, eps).infeasible_share);
+  std::printf("fresh twins, %ld updates of batch %d, the policy fixed; floor = mean learned G where the true g < 0.001;\n"
+              "predicted floor for max = gamma_c * b / (1 - gamma_c), b = half the target twins' mean gap\n\n",
+              updates, B);
+  std::printf("%-10s %9s %10s %10s %10s %10s %9s %9s %9s\n", "G", "updates", "loss", "twin gap", "pred floor", "floor",
+              "bias", "sd", "mis");
+  FILE* csv = nullptr;
+  if (args.has("csv")) {
+    csv = std::fopen(args.str("csv", "").c_str(), "w");
+    if (!csv) throw UsageError(cmd + ": cannot write " + args.str("csv", ""));
+    std::fprintf(csv, "g,updates,loss,twin_gap,predicted_floor,floor,bias,sd,misclassified\n");
+  }
+  auto score = [&](const std::string& name, long u, double loss, double gap, const std::vector<double>& learned) {
+    const auto st = rl::analysis::compare_feasibility(learned, ro.truth, eps);
+    const auto cal = rl::analysis::calibration(learned, ro.truth, {0, 1e-3, 1});
+    // the floor the max-over-mean bias b would build alone (max targets only)
+    const double pred = name == "max" ? gamma_c * 0.5 * gap / (1 - gamma_c) : std::nan("");
+    char l[16] = "-", gp[16] = "-", pf[16] = "-";
+    if (loss >= 0) std::snprintf(l, sizeof l, "%.6f", loss);
+    if (gap >= 0) std::snprintf(gp, sizeof gp, "%.5f", gap);
+    if (!std::isnan(pred)) std::snprintf(pf, sizeof pf, "%.4f", pred);
+    std::printf("%-10s %9ld %10s %10s %10s %10.4f %9.4f %9.4f %9.4f\n", name.c_str(), u, l, gp, pf, cal[0].mean_learned,
+                st.bias, st.sd, st.misclassified);
+    if (csv)
+      std::fprintf(csv, "%s,%ld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", name.c_str(), u, loss, gap, pred,
+                   cal[0].mean_learned, st.bias, st.sd, st.misclassified);
+    std::fflush(stdout);
+  };
+  score("trial", run.at_step, -1, -1, learned_at(ro, [&](const rl::nn::Mat<float>& X, const rl::nn::Mat<float>& U,
+                                                         Eigen::VectorXf& g) { run.algo->feasibility(X, U, g); }));
+  for (const std::string& red : reductions) {
+    rl::Settings s = run.info.settings;
+    s.set("g_target=" + red, "--g-target");
+    rl::SacFpi<float> fit(od, ad, s, sim::derive_seed(seed, 77));  // the same fresh twins for every reduction
+    rl::nn::ParamVec<float>* fpi = nullptr;
+    for (auto& [name, v] : fit.parameters())
+      if (name == "pi") fpi = v;
+    std::copy(pi->begin(), pi->end(), fpi->begin());
+    buf.reseed(sim::derive_seed(seed, 78));  // the same batches too
+    rl::Batch<float> b;
+    double loss = 0, gap = 0;
+    for (long u = 1; u <= updates; ++u) {
+      buf.sample(B, b);
+      loss += fit.fit_g(b);
+      gap += fit.last_g_twin_gap();
+      if (u % every == 0 || u == updates) {
+        const long n = u % every == 0 ? every : u % every;
+        score(red, u, loss / double(n), gap / double(n),
+              learned_at(ro, [&](const rl::nn::Mat<float>& X, const rl::nn::Mat<float>& U, Eigen::VectorXf& g) {
+                fit.feasibility(X, U, g);
+              }));
+        loss = gap = 0;
+      }
+    }
+  }
+  if (csv) std::fclose(csv);
+  return 0;
+}
+
 int trajectories(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi analyze trajectories: name a run folder");
   const fs::path dir(argv[0]);
   const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"seed", "out", "steps"}, {"snapshot"},
                   "fdpi analyze trajectories");
-  LoadedRun run = load_learner(dir, "fdpi analyze trajectories", args.has("snapshot"));
+  LoadedRun run;
+  load_learner(run, dir, "fdpi analyze trajectories", args.has("snapshot"));
   if (!run.algo->has_dual())
     throw UsageError("fdpi analyze trajectories: " + run.info.algo + " has no dual policy (SAC-FDPI)");
   const uint64_t seed = args.seed("seed", 0);
@@ -427,7 +570,8 @@ int trajectories(const std::vector<std::string>& argv) {
 }  // namespace
 
 int cmd_analyze(const std::vector<std::string>& argv) {
-  const std::string usage = "fdpi analyze random-walk | feasibility RUN_DIR | violation RUN_DIR... | trajectories RUN_DIR";
+  const std::string usage =
+      "fdpi analyze random-walk | feasibility RUN_DIR | violation RUN_DIR... | trajectories RUN_DIR | g-fit RUN_DIR";
   if (argv.empty()) throw UsageError("fdpi analyze: name an instrument (" + usage + ")");
   const std::string what = argv[0];
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
@@ -435,6 +579,7 @@ int cmd_analyze(const std::vector<std::string>& argv) {
   if (what == "feasibility") return feasibility(rest);
   if (what == "violation") return violation(rest);
   if (what == "trajectories") return trajectories(rest);
+  if (what == "g-fit") return g_fit(rest);
   throw UsageError("fdpi analyze: unknown instrument '" + what + "' (" + usage + ")");
 }
 

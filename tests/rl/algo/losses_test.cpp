@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <map>
 
 #include "rl/algo/dsac_t_pen.hpp"
 #include "rl/algo/sac.hpp"
@@ -205,6 +206,27 @@ TEST_CASE("FPI four-region policy loss: every region present, gradient by finite
   a.policy_loss(b, eps, &w, true, true);
   const auto g2 = a.common().pi().net().grads();
   check_grad(a.common().pi().net().params(), g2, [&] { return a.policy_loss(b, eps, &w, true, false); });
+}
+
+TEST_CASE("fit_g (analyze g-fit): only the G twins and their targets move; the fixed points y = 1 and y = 0") {
+  Settings s = small(sac_fpi_settings());
+  s.set("lr=0.01", "test");
+  SacFpi<double> a(kObs, kAct, s, 21);
+  Batch<double> b = batch(22);
+  for (int i = 0; i < kB; ++i) b.c(i) = i % 2, b.d(i) = 1;  // violating (y = 1) or terminal (y = 0)
+  std::map<std::string, std::vector<double>> before;
+  for (auto& [name, v] : a.parameters()) before[name].assign(v->begin(), v->end());
+  double first = a.fit_g(b), last = first;
+  for (int k = 0; k < 400; ++k) last = a.fit_g(b);
+  for (auto& [name, v] : a.parameters()) {
+    const bool moved = std::vector<double>(v->begin(), v->end()) != before[name];
+    CAPTURE(name);
+    CHECK(moved == (name == "g1" || name == "g2" || name == "g1_target" || name == "g2_target"));
+  }
+  CHECK(last < 1e-3 * first);
+  Vec<double> g;
+  a.feasibility(b.x, b.u, g);  // max(G1, G2) at the stored actions
+  for (int i = 0; i < kB; ++i) CHECK(g(i) == doctest::Approx(double(b.c(i))).epsilon(0.05));
 }
 
 TEST_CASE("FPI adaptive parameters: λ1, λ2 ≥ 0, c_g moves by one Adam step") {
