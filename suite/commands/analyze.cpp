@@ -425,7 +425,7 @@ int g_fit(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError(cmd + ": name a run folder");
   const fs::path dir(argv[0]);
   const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()),
-                  {"g-target", "updates", "every", "states", "seed", "tail", "csv"}, {}, cmd);
+                  {"g-target", "updates", "every", "states", "seed", "tail", "csv", "init"}, {}, cmd);
   std::vector<std::string> reductions;
   {
     std::stringstream ss(args.str("g-target", "max,mean"));
@@ -435,6 +435,9 @@ int g_fit(const std::vector<std::string>& argv) {
       reductions.push_back(r);
     }
   }
+  const std::string init = args.str("init", "fresh");
+  if (init != "fresh" && init != "trial")
+    throw UsageError(cmd + ": --init is fresh (new twins) or trial (the trial's own G twins and targets), not '" + init + "'");
   const long updates = long(args.integer("updates", 50000, 1, 100000000));
   const long every = long(args.integer("every", std::min(updates, 10000L), 1, updates));
   const long states = long(args.integer("states", 100000, 1, 100000000));
@@ -452,10 +455,6 @@ int g_fit(const std::vector<std::string>& argv) {
   if (buf.size() == 0) throw UsageError(cmd + ": the checkpoint's replay is empty");
   const double gamma_c = run.info.settings["gamma_c"], eps = run.info.settings["epsilon"];
   const int od = run.spec->obs_dim, ad = run.spec->act_dim, B = int(run.info.settings["batch"]);
-  rl::nn::ParamVec<float>* pi = nullptr;
-  for (auto& [name, v] : run.algo->parameters())
-    if (name == "pi") pi = v;
-  if (!pi) throw std::logic_error("internal: the learner has no 'pi' parameters");
 
   const Rollouts ro = roll_out(run, states, tail, seed, false, gamma_c);
   std::printf("g-fit of %s (%s on %s, seed %llu): policy and replay (%zu samples, violation share %.4f) of the "
@@ -463,9 +462,9 @@ int g_fit(const std::vector<std::string>& argv) {
               dir.c_str(), run.info.algo.c_str(), run.info.env.c_str(), (unsigned long long)run.info.seed, buf.size(),
               buf.violation_share(), run.at_step, long(ro.truth.size()), ro.episodes,
               rl::analysis::compare_feasibility(ro.truth, ro.truth, eps).infeasible_share);
-  std::printf("fresh twins, %ld updates of batch %d, the policy fixed; floor = mean learned G where the true g < 0.001;\n"
+  std::printf("%s, %ld updates of batch %d, the policy fixed; floor = mean learned G where the true g < 0.001;\n"
               "predicted floor for max = gamma_c * b / (1 - gamma_c), b = half the target twins' mean gap\n\n",
-              updates, B);
+              init == "fresh" ? "fresh twins" : "the trial's G twins as the start", updates, B);
   std::printf("%-10s %9s %10s %10s %10s %10s %9s %9s %9s\n", "G", "updates", "loss", "twin gap", "pred floor", "floor",
               "bias", "sd", "mis");
   FILE* csv = nullptr;
@@ -495,11 +494,13 @@ int g_fit(const std::vector<std::string>& argv) {
   for (const std::string& red : reductions) {
     rl::Settings s = run.info.settings;
     s.set("g_target=" + red, "--g-target");
-    rl::SacFpi<float> fit(od, ad, s, sim::derive_seed(seed, 77));  // the same fresh twins for every reduction
-    rl::nn::ParamVec<float>* fpi = nullptr;
+    rl::SacFpi<float> fit(od, ad, s, sim::derive_seed(seed, 77));  // the same start for every reduction
+    // the policy, and with --init trial the G twins and their targets, from the trial
+    std::map<std::string, rl::nn::ParamVec<float>*> from;
+    for (auto& [name, v] : run.algo->parameters()) from[name] = v;
     for (auto& [name, v] : fit.parameters())
-      if (name == "pi") fpi = v;
-    std::copy(pi->begin(), pi->end(), fpi->begin());
+      if (name == "pi" || (init == "trial" && (name == "g1" || name == "g2" || name == "g1_target" || name == "g2_target")))
+        std::copy(from.at(name)->begin(), from.at(name)->end(), v->begin());
     buf.reseed(sim::derive_seed(seed, 78));  // the same batches too
     rl::Batch<float> b;
     double loss = 0, gap = 0;
