@@ -32,6 +32,7 @@
 #include "suite/campaign/store.hpp"
 #include "suite/run_folder.hpp"
 #include "suite/score/score.hpp"
+#include "suite/version.hpp"
 
 namespace fdpi::suite {
 namespace fs = std::filesystem;
@@ -302,6 +303,7 @@ int feasibility(const std::vector<std::string>& argv) {
     j["algo"] = run.info.algo;
     j["env"] = run.info.env;
     j["seed"] = run.info.seed;
+    j["analysed_by"] = commit();
     j["parameters"] = run.at_step < 0 ? "final" : "state checkpoint";
     if (run.at_step >= 0) j["at_step"] = run.at_step;
     j["states"] = s.n;
@@ -457,9 +459,9 @@ int g_fit(const std::vector<std::string>& argv) {
   const int od = run.spec->obs_dim, ad = run.spec->act_dim, B = int(run.info.settings["batch"]);
 
   const Rollouts ro = roll_out(run, states, tail, seed, false, gamma_c);
-  std::printf("g-fit of %s (%s on %s, seed %llu): policy and replay (%zu samples, violation share %.4f) of the "
+  std::printf("fdpi commit %s\ng-fit of %s (%s on %s, seed %llu): policy and replay (%zu samples, violation share %.4f) of the "
               "checkpoint at sample %ld; %ld rollout states of %ld stochastic episodes, true g > epsilon on %.4f\n",
-              dir.c_str(), run.info.algo.c_str(), run.info.env.c_str(), (unsigned long long)run.info.seed, buf.size(),
+              commit(), dir.c_str(), run.info.algo.c_str(), run.info.env.c_str(), (unsigned long long)run.info.seed, buf.size(),
               buf.violation_share(), run.at_step, long(ro.truth.size()), ro.episodes,
               rl::analysis::compare_feasibility(ro.truth, ro.truth, eps).infeasible_share);
   std::printf("%s, %ld updates of batch %d, the policy fixed; floor = mean learned G where the true g < 0.001;\n"
