@@ -181,6 +181,10 @@ expect analyze-gfit "replay (2800 samples"
 check analyze-gfit-bad 2 "$FDPI" analyze g-fit "$tmp/fd" --g-target median
 expect analyze-gfit-bad "max, mean, min"
 check analyze-gfit-sac 2 "$FDPI" analyze g-fit "$tmp/sac"
+check analyze-gfit-set 0 "$FDPI" analyze g-fit "$tmp/fd" --updates 20 --every 10 --states 200 --set g_clip=upper
+expect analyze-gfit-set "settings of the fitted twins: g_clip=upper"
+check analyze-gfit-set-bad 2 "$FDPI" analyze g-fit "$tmp/fd" --set g_clip=lower
+expect analyze-gfit-set-bad "both (0), upper (1)"
 check analyze-traj-snap 0 "$FDPI" analyze trajectories "$tmp/fd" --steps 300 --snapshot --out "$tmp/snap/t.svg"
 check analyze-viol 0 "$FDPI" analyze violation "$tmp/fd" --svg "$tmp/v.svg"
 want=$(python3 -c "

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <initializer_list>
+#include <limits>
 #include <vector>
 
 #include "rl/algo/algorithm.hpp"
@@ -135,11 +136,14 @@ class SacCommon {
   // the next actions of the last sac_target() (shared by other targets of the same update)
   const Mat<S>& next_action() const { return next_u_; }
 
-  // CDF target (spec §15): y = c + (1−d)(1−c)γ_c·clip(G̃(x', a'), 0, 1), G̃ a reduced twin
-  void cdf_target(const Batch<S>& b, const Twin& g, const Mat<S>& next_u, double gamma_c, Vec<S>& y) {
+  // CDF target (spec §15): y = c + (1−d)(1−c)γ_c·clip(G̃(x', a'), 0, 1), G̃ a reduced twin;
+  // with clip_low false the bootstrap is only capped at 1 (min(G̃, 1))
+  void cdf_target(const Batch<S>& b, const Twin& g, const Mat<S>& next_u, double gamma_c, Vec<S>& y,
+                  bool clip_low = true) {
     twin_target(g, b.x2, next_u, y);
+    const S lo = clip_low ? S(0) : -std::numeric_limits<S>::infinity();
     for (Eigen::Index i = 0; i < y.size(); ++i)
-      y(i) = b.c(i) + (S(1) - b.d(i)) * (S(1) - b.c(i)) * S(gamma_c) * std::clamp(y(i), S(0), S(1));
+      y(i) = b.c(i) + (S(1) - b.d(i)) * (S(1) - b.c(i)) * S(gamma_c) * std::clamp(y(i), lo, S(1));
   }
 
   // weighted MSE L = mean_B w·(Q(x,u) − y)²; with grad, dL/dθ goes into c's gradients

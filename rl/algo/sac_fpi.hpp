@@ -1,7 +1,8 @@
 // SAC-FPI as benchmarked (spec algorithms §15.1, FDPI algorithm/sac_fpi.py): twin Q, twin
 // CDF G, twin recovery function G_r, and three adaptive parameters (c_g, λ1, λ2).
 //   y_Q  = r + (1−d)γ(min Q̄(x', a') − α log π(a'|x'))                          (eq. 10 target)
-//   y_G  = c + (1−d)(1−c)γ_c·clip(max Ḡ(x', a'), 0, 1)  (g_target: mean or min Ḡ)    (eq. 9 target)
+//   y_G  = c + (1−d)(1−c)γ_c·clip(max Ḡ(x', a'), 0, 1)  (g_target: mean or min Ḡ;
+//          g_clip=upper: min(·, 1) only)                                        (eq. 9 target)
 //   y_R  = (1−c) + (1−d)·c·γ_c·clip(min Ḡ_r(x', a'), 0, 1)
 //   L_π  = mean_B[α log π + ℓ(q, g, g_r)], q = min Q, g = max G, g_r = min G_r at a ~ π:
 //          feasible, not critical: −q;  critical (g ≥ ε − c_g): (−q + λ1 g)/(λ1 + 1);
@@ -23,7 +24,11 @@ inline void declare_fpi_settings(Settings& s) {
       .def("g_target", 0,
            "the twin reduction inside the G target y_G: max (the reference's, pessimistic), mean (no max-over-mean "
            "bias, which compounds to a floor near b/(1 - gamma_c)) or min; the policy's g stays max(G1, G2)",
-           choice({"max", "mean", "min"}));
+           choice({"max", "mean", "min"}))
+      .def("g_clip", 0,
+           "the bounds of the bootstrapped G inside y_G: both (clip to [0, 1], the reference's) or upper (min(G, 1) "
+           "only: no upward bias from clipping estimates that scatter around 0)",
+           choice({"both", "upper"}));
 }
 inline Settings sac_fpi_settings() {
   Settings s;
@@ -43,7 +48,8 @@ class SacFpi : public OffPolicyAlgorithm<S> {
         log_cg_(std::log(s["cg0"]), k_.opt()), lam1_(0.0, k_.opt()), lam2_(0.0, k_.opt()), eps_g_(s["epsilon"]),
         gamma_c_(s["gamma_c"]),
         g_reduce_(s.has("g_target") ? std::array{Reduce::Max, Reduce::Mean, Reduce::Min}[s.integer("g_target")]
-                                    : Reduce::Max) {}
+                                    : Reduce::Max),
+        g_clip_low_(!(s.has("g_clip") && s.integer("g_clip") == 1)) {}
 
   void act(const Mat<S>& X, const Mat<S>& eps, bool det, Mat<S>& U) override { k_.act(k_.pi(), X, eps, det, U); }
   void update(const Batch<S>& b, Metrics& m) override { primal_update(b, nullptr, m, false); }
@@ -52,7 +58,7 @@ class SacFpi : public OffPolicyAlgorithm<S> {
   // the three targets with one next-action sample a' ~ π(·|x')
   void targets(const Batch<S>& b, const Mat<S>& eps_next) {
     k_.sac_target(b, b.r, {&q1_, &q2_, Reduce::Min}, eps_next, yq_);
-    k_.cdf_target(b, {&g1_, &g2_, g_reduce_}, k_.next_action(), gamma_c_, yg_);  // eq. 9 target
+    k_.cdf_target(b, {&g1_, &g2_, g_reduce_}, k_.next_action(), gamma_c_, yg_, g_clip_low_);  // eq. 9 target
     g_twin_gap_ = k_.last_twin_gap();
     k_.twin_target({&r1_, &r2_, Reduce::Min}, b.x2, k_.next_action(), yr_);
     for (Eigen::Index i = 0; i < yr_.size(); ++i)
@@ -212,7 +218,7 @@ class SacFpi : public OffPolicyAlgorithm<S> {
     k_.noise(eps_next_, b.size());
     k_.pi().sample(b.x2, eps_next_);
     head_at_batch_ = false;
-    k_.cdf_target(b, {&g1_, &g2_, g_reduce_}, k_.pi().action(), gamma_c_, yg_);
+    k_.cdf_target(b, {&g1_, &g2_, g_reduce_}, k_.pi().action(), gamma_c_, yg_, g_clip_low_);
     g_twin_gap_ = k_.last_twin_gap();
     nn::Critic<S>* cs[2] = {&g1_, &g2_};
     const Vec<S>* ys[2] = {&yg_, &yg_};
@@ -241,7 +247,8 @@ class SacFpi : public OffPolicyAlgorithm<S> {
   nn::Critic<S> q1_, q2_, g1_, g2_, r1_, r2_;
   nn::ScalarParam log_cg_, lam1_, lam2_;
   double eps_g_, gamma_c_;
-  Reduce g_reduce_;  // the twin reduction of the G target (g_target)
+  Reduce g_reduce_;   // the twin reduction of the G target (g_target)
+  bool g_clip_low_;   // the G target's bootstrap clipped below at 0 (g_clip=both)
   double fea_ratio_ = 0, g_twin_gap_ = 0;
   bool head_at_batch_ = false;
   Vec<S> yq_, yg_, yr_, fea_, cri_, gold_, gnew_;

@@ -427,7 +427,7 @@ int g_fit(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError(cmd + ": name a run folder");
   const fs::path dir(argv[0]);
   const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()),
-                  {"g-target", "updates", "every", "states", "seed", "tail", "csv", "init"}, {}, cmd);
+                  {"g-target", "updates", "every", "states", "seed", "tail", "csv", "init", "set"}, {}, cmd);
   std::vector<std::string> reductions;
   {
     std::stringstream ss(args.str("g-target", "max,mean"));
@@ -437,6 +437,13 @@ int g_fit(const std::vector<std::string>& argv) {
       reductions.push_back(r);
     }
   }
+  // --set KEY=VALUE[,KEY=VALUE...]: settings of the fitted twins (e.g. g_clip=upper), checked here
+  std::vector<std::string> extra;
+  {
+    std::stringstream ss(args.str("set", ""));
+    for (std::string kv; std::getline(ss, kv, ',');)
+      if (!kv.empty()) extra.push_back(kv);
+  }
   const std::string init = args.str("init", "fresh");
   if (init != "fresh" && init != "trial")
     throw UsageError(cmd + ": --init is fresh (new twins) or trial (the trial's own G twins and targets), not '" + init + "'");
@@ -445,6 +452,12 @@ int g_fit(const std::vector<std::string>& argv) {
   const long states = long(args.integer("states", 100000, 1, 100000000));
   const int tail = int(args.integer("tail", 200, 0, 100000));
   const uint64_t seed = args.seed("seed", 0);
+  try {  // before the (slow) load of the replay
+    rl::Settings probe = read_run(dir).settings;
+    for (const std::string& kv : extra) probe.set(kv, "--set");
+  } catch (const rl::UnknownSetting& e) {
+    throw UsageError(cmd + ": " + e.what());
+  }
   LoadedRun run;
   load_learner(run, dir, cmd, true, true);
   {
@@ -464,6 +477,11 @@ int g_fit(const std::vector<std::string>& argv) {
               commit(), dir.c_str(), run.info.algo.c_str(), run.info.env.c_str(), (unsigned long long)run.info.seed, buf.size(),
               buf.violation_share(), run.at_step, long(ro.truth.size()), ro.episodes,
               rl::analysis::compare_feasibility(ro.truth, ro.truth, eps).infeasible_share);
+  if (!extra.empty()) {
+    std::printf("settings of the fitted twins:");
+    for (const std::string& kv : extra) std::printf(" %s", kv.c_str());
+    std::printf("\n");
+  }
   std::printf("%s, %ld updates of batch %d, the policy fixed; floor = mean learned G where the true g < 0.001;\n"
               "predicted floor for max = gamma_c * b / (1 - gamma_c), b = half the target twins' mean gap\n\n",
               init == "fresh" ? "fresh twins" : "the trial's G twins as the start", updates, B);
@@ -496,6 +514,7 @@ int g_fit(const std::vector<std::string>& argv) {
   for (const std::string& red : reductions) {
     rl::Settings s = run.info.settings;
     s.set("g_target=" + red, "--g-target");
+    for (const std::string& kv : extra) s.set(kv, "--set");
     rl::SacFpi<float> fit(od, ad, s, sim::derive_seed(seed, 77));  // the same start for every reduction
     // the policy, and with --init trial the G twins and their targets, from the trial
     std::map<std::string, rl::nn::ParamVec<float>*> from;

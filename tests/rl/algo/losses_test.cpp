@@ -158,6 +158,25 @@ TEST_CASE("g_target: the G target's twin reduction is max (reference), mean or m
     }
   }
   CHECK(gap > 1e-3);  // the twins differ, so the three reductions are told apart
+  // g_clip=upper: the bootstrap is capped at 1 only; a negative reduced value passes through
+  // (network seeds tried until a batch has one, so the two clips are told apart)
+  int negative = 0;
+  for (uint64_t seed = 11; seed < 60 && negative == 0; ++seed) {
+    Settings s = small(sac_fpi_settings());
+    s.set("g_clip=upper", "test");
+    s.set("g_target=min", "test");
+    SacFpi<double> a(kObs, kAct, s, seed);
+    a.targets(b, noise(13));
+    Vec<double> g1 = a.g1().forward_target(b.x2, a.common().next_action()).col(0);
+    Vec<double> g2 = a.g2().forward_target(b.x2, a.common().next_action()).col(0);
+    for (int i = 0; i < kB; ++i) {
+      const double red = std::min(g1(i), g2(i));
+      negative += red < 0 && b.c(i) == 0 && b.d(i) == 0;
+      const double expect = b.c(i) + (1 - b.d(i)) * (1 - b.c(i)) * 0.97 * std::min(red, 1.0);
+      CHECK(a.target_g()(i) == doctest::Approx(expect).epsilon(1e-12));
+    }
+  }
+  CHECK(negative > 0);
   Settings bad = small(sac_fpi_settings());
   CHECK_THROWS_WITH_AS(bad.set("g_target=median", "test"), doctest::Contains("mean (1)"), std::exception);
 }
