@@ -55,7 +55,7 @@ commands:
                                     replay violation share over the last 10 % of training
   analyze trajectories DIR [--seed S] [--out FILE.svg] [--snapshot]
                                     SAC-FDPI's primal and dual policies from one start
-  analyze g-fit DIR [--g-target LIST] [--init fresh|trial] [--updates N] [--every K] [--states N] [--csv FILE]
+  analyze g-fit DIR [--g-target LIST] [--init fresh|trial] [--set K=V,...] [--updates N] [--every K] [--states N] [--csv FILE]
                                     fresh G twins fitted on a checkpoint's replay, policy fixed
   algos                             the algorithms, their settings, defaults and ranges
   scripted-table [--episodes N] [--seed S] [--csv FILE] [--threads T] [--env ID]
