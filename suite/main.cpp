@@ -49,7 +49,7 @@ commands:
                                     numeric platform, bit for bit (exit 1 when one moved)
   analyze random-walk [--p LIST] [--L LIST] [--samples N] [--gamma LIST] [--K LIST] [--csv FILE]
                                     the paper's Appendix A.3 walk beside its closed forms
-  analyze feasibility DIR [--states N] [--deterministic] [--tail T] [--out DIR] [--snapshot]
+  analyze feasibility DIR [--states N] [--deterministic] [--tail T] [--out DIR] [--snapshot [--replay]]
                                     learned max(G1,G2) against the true CDF of rollouts
   analyze violation DIR... [--svg FILE]
                                     replay violation share over the last 10 % of training

@@ -185,6 +185,12 @@ check analyze-gfit-set 0 "$FDPI" analyze g-fit "$tmp/fd" --updates 20 --every 10
 expect analyze-gfit-set "settings of the fitted twins: g_clip=upper"
 check analyze-gfit-set-bad 2 "$FDPI" analyze g-fit "$tmp/fd" --set g_clip=lower
 expect analyze-gfit-set-bad "both (0), upper (1)"
+check analyze-replay-nosnap 2 "$FDPI" analyze feasibility "$tmp/fd" --replay
+expect analyze-replay-nosnap "add --snapshot"
+check analyze-replay 0 "$FDPI" analyze feasibility "$tmp/fd" --states 2000 --snapshot --replay --out "$tmp/rc"
+expect analyze-replay "replay, newest 20k"
+python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert [c['samples'] for c in j['replay_check']]==['replay, all','replay, newest 20k','rollouts']; assert j['replay_check'][0]['n_violating']+j['replay_check'][0]['n_other']==51200" \
+  "$tmp/rc/feasibility.json" || { echo "FAIL analyze-replay: json"; fail=1; }
 check analyze-traj-snap 0 "$FDPI" analyze trajectories "$tmp/fd" --steps 300 --snapshot --out "$tmp/snap/t.svg"
 check analyze-viol 0 "$FDPI" analyze violation "$tmp/fd" --svg "$tmp/v.svg"
 want=$(python3 -c "

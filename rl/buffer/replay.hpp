@@ -1,6 +1,7 @@
 // Replay buffer (ring, default capacity 2e6) of (x, u, x', r, c, terminated, L_p, L_d),
 // sampled uniformly from its own random stream. Storage is allocated once.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -99,23 +100,32 @@ class ReplayBuffer final : public RecordRing {
   template <typename S>
   void sample(int n, Batch<S>& b) {
     b.resize(n, obs_, act_);
-    for (int k = 0; k < n; ++k) {
-      const size_t i = size_t(rng_.below(size_));
-      for (int j = 0; j < obs_; ++j) {
-        b.x(k, j) = S(x_[i * obs_ + j]);
-        b.x2(k, j) = S(x2_[i * obs_ + j]);
-      }
-      for (int j = 0; j < act_; ++j) b.u(k, j) = S(u_[i * act_ + j]);
-      b.r(k) = S(r_[i]);
-      b.c(k) = S(c_[i]);
-      b.d(k) = S(d_[i]);
-      b.lp(k) = S(lp_[i]);
-      b.ld(k) = S(ld_[i]);
-      b.dual(k) = S(dual_[i]);
-    }
+    for (int k = 0; k < n; ++k) copy_to(size_t(rng_.below(size_)), k, b);
+  }
+  // n records drawn uniformly from the `recent` newest ones (the instruments' recency check)
+  template <typename S>
+  void sample_recent(int n, size_t recent, Batch<S>& b) {
+    recent = std::min(recent, size_);
+    b.resize(n, obs_, act_);
+    if (recent == 0) return;
+    for (int k = 0; k < n; ++k) copy_to((next_ + cap_ - 1 - size_t(rng_.below(recent))) % cap_, k, b);
   }
 
  private:
+  template <typename S>
+  void copy_to(size_t i, int k, Batch<S>& b) const {
+    for (int j = 0; j < obs_; ++j) {
+      b.x(k, j) = S(x_[i * obs_ + j]);
+      b.x2(k, j) = S(x2_[i * obs_ + j]);
+    }
+    for (int j = 0; j < act_; ++j) b.u(k, j) = S(u_[i * act_ + j]);
+    b.r(k) = S(r_[i]);
+    b.c(k) = S(c_[i]);
+    b.d(k) = S(d_[i]);
+    b.lp(k) = S(lp_[i]);
+    b.ld(k) = S(ld_[i]);
+    b.dual(k) = S(dual_[i]);
+  }
   size_t cap_;
   int obs_, act_;
   sim::Rng rng_;

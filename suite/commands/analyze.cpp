@@ -242,9 +242,11 @@ int feasibility(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi analyze feasibility: name a run folder");
   const fs::path dir(argv[0]);
   const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"states", "seed", "tail", "out", "epsilon"},
-                  {"deterministic", "snapshot"}, "fdpi analyze feasibility");
+                  {"deterministic", "snapshot", "replay"}, "fdpi analyze feasibility");
+  if (args.has("replay") && !args.has("snapshot"))
+    throw UsageError("fdpi analyze feasibility: --replay reads the replay of a state checkpoint; add --snapshot");
   LoadedRun run;
-  load_learner(run, dir, "fdpi analyze feasibility", args.has("snapshot"));
+  load_learner(run, dir, "fdpi analyze feasibility", args.has("snapshot"), args.has("replay"));
   {
     rl::nn::Mat<float> X = rl::nn::Mat<float>::Zero(1, run.spec->obs_dim), U = rl::nn::Mat<float>::Zero(1, run.spec->act_dim);
     Eigen::VectorXf g;
@@ -292,6 +294,44 @@ int feasibility(const std::vector<std::string>& argv) {
   row("all", s);
   row("true g > eps", si);
   row("true g <= eps", sf);
+  // --replay: the same G on the samples it was trained on (all of the replay, and its newest
+  // 20,000), by their stored cost, beside the rollouts' violating (g = 1) and safe states
+  struct ReplayCheck {
+    std::string what;
+    double n1 = 0, g1 = 0, n0 = 0, g0 = 0;
+  };
+  std::vector<ReplayCheck> checks;
+  if (args.has("replay")) {
+    auto& buf = *static_cast<rl::ReplayBuffer*>(run.trainer->replay());
+    buf.reseed(sim::derive_seed(seed, 4244));
+    rl::Batch<float> b;
+    Eigen::VectorXf g;
+    for (const size_t recent : {buf.size(), size_t(20000)}) {
+      ReplayCheck c{recent == buf.size() ? "replay, all" : "replay, newest 20k"};
+      for (int k = 0; k < 200; ++k) {
+        buf.sample_recent(256, recent, b);
+        run.algo->feasibility(b.x, b.u, g);
+        for (int i = 0; i < b.size(); ++i) {
+          if (b.c(i) > 0) c.n1 += 1, c.g1 += double(g(i));
+          else c.n0 += 1, c.g0 += double(g(i));
+        }
+      }
+      checks.push_back(c);
+    }
+    ReplayCheck r{"rollouts"};
+    for (size_t i = 0; i < truth.size(); ++i) {
+      if (truth[i] >= 1.0) r.n1 += 1, r.g1 += learned[i];
+      else r.n0 += 1, r.g0 += learned[i];
+    }
+    checks.push_back(r);
+    std::printf("learned G where the step violated (c = 1) and where it did not, on the training samples and on the "
+                "rollouts:\n%-20s %9s %10s %9s %10s\n", "samples", "n c=1", "G at c=1", "n c=0", "G at c=0");
+    for (auto& c : checks) {
+      c.g1 /= std::max(1.0, c.n1);
+      c.g0 /= std::max(1.0, c.n0);
+      std::printf("%-20s %9.0f %10.4f %9.0f %10.4f\n", c.what.c_str(), c.n1, c.g1, c.n0, c.g0);
+    }
+  }
   const auto cal = rl::analysis::calibration(learned, truth, {0, 1e-3, 1e-2, eps, 0.5, 1});
   std::printf("calibration by the true g:\n%-18s %9s %12s %12s\n", "true g in", "n", "mean true", "mean learned");
   for (const auto& b : cal)
@@ -328,6 +368,13 @@ int feasibility(const std::vector<std::string>& argv) {
     for (const auto& b : cal)
       jc.push_back({{"lo", b.lo}, {"hi", b.hi}, {"n", b.n}, {"mean_true", b.mean_true}, {"mean_learned", b.mean_learned}});
     j["calibration"] = jc;
+    if (!checks.empty()) {
+      nlohmann::ordered_json jr = nlohmann::ordered_json::array();
+      for (const auto& c : checks)
+        jr.push_back({{"samples", c.what}, {"n_violating", c.n1}, {"g_violating", c.g1}, {"n_other", c.n0},
+                      {"g_other", c.g0}});
+      j["replay_check"] = jr;
+    }
     std::ofstream f(out / "feasibility.json");
     f << j.dump(2) << "\n";
   }

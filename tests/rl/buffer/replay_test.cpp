@@ -35,6 +35,24 @@ TEST_CASE("ring buffer keeps the last `capacity` transitions and their violation
   CHECK(seen.size() == 3);  // uniform sampling reaches every stored transition
 }
 
+TEST_CASE("sample_recent draws from the newest records only, across the ring's wrap") {
+  ReplayBuffer buf(5, 1, 1, 3);
+  for (int k = 0; k < 7; ++k) {  // 7 writes into 5 slots: k = 2..6 stored, the newest k = 6 in slot 1
+    const float x = float(k), u = 0, x2 = 0;
+    buf.add(&x, &u, &x2, 0, k >= 5 ? 1.f : 0.f, false, 0, 0);
+  }
+  Batch<float> b;
+  buf.sample_recent(64, 3, b);
+  std::set<int> seen;
+  for (int i = 0; i < b.size(); ++i) seen.insert(int(b.x(i, 0)));
+  CHECK(seen == std::set<int>{4, 5, 6});
+  buf.sample_recent(64, 100, b);  // more than stored: all of it
+  seen.clear();
+  for (int i = 0; i < b.size(); ++i) seen.insert(int(b.x(i, 0)));
+  CHECK(seen == std::set<int>{2, 3, 4, 5, 6});
+  CHECK(b.c(0) == (b.x(0, 0) >= 5 ? 1.f : 0.f));
+}
+
 #include "rl/buffer/episode_replay.hpp"
 
 TEST_CASE("episode replay: episodes enter whole when they end; windows run on in order and wrap") {
