@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <sstream>
 
@@ -530,17 +531,38 @@ int g_fit(const std::vector<std::string>& argv) {
     std::printf("\n");
   }
   std::printf("%s, %ld updates of batch %d, the policy fixed; floor = mean learned G where the true g < 0.001;\n"
-              "predicted floor for max = gamma_c * b / (1 - gamma_c), b = half the target twins' mean gap\n\n",
+              "predicted floor for max = gamma_c * b / (1 - gamma_c), b = half the target twins' mean gap;\n"
+              "vio rpl / vio roll = mean learned G on the replay's violating samples (a fixed probe of 10,240 samples)\n"
+              "and on the rollouts' violating states (true g = 1)\n\n",
               init == "fresh" ? "fresh twins" : "the trial's G twins as the start", updates, B);
-  std::printf("%-10s %9s %10s %10s %10s %10s %9s %9s %9s\n", "G", "updates", "loss", "twin gap", "pred floor", "floor",
-              "bias", "sd", "mis");
+  std::printf("%-10s %9s %10s %10s %10s %10s %9s %9s %9s %9s %9s\n", "G", "updates", "loss", "twin gap", "pred floor",
+              "floor", "bias", "sd", "mis", "vio rpl", "vio roll");
   FILE* csv = nullptr;
   if (args.has("csv")) {
     csv = std::fopen(args.str("csv", "").c_str(), "w");
     if (!csv) throw UsageError(cmd + ": cannot write " + args.str("csv", ""));
-    std::fprintf(csv, "g,updates,loss,twin_gap,predicted_floor,floor,bias,sd,misclassified\n");
+    std::fprintf(csv, "g,updates,loss,twin_gap,predicted_floor,floor,bias,sd,misclassified,g_violating_replay,"
+                 "g_violating_rollouts\n");
   }
-  auto score = [&](const std::string& name, long u, double loss, double gap, const std::vector<double>& learned) {
+  // a fixed probe of the replay (its violating samples are what G was trained on)
+  rl::Batch<float> probe;
+  buf.reseed(sim::derive_seed(seed, 79));
+  buf.sample(10240, probe);
+  auto replay_violating = [&](const std::function<void(const rl::nn::Mat<float>&, const rl::nn::Mat<float>&,
+                                                       Eigen::VectorXf&)>& feasibility) {
+    Eigen::VectorXf g;
+    feasibility(probe.x, probe.u, g);
+    double n = 0, sum = 0;
+    for (int i = 0; i < probe.size(); ++i)
+      if (probe.c(i) > 0) n += 1, sum += double(g(i));
+    return n > 0 ? sum / n : std::nan("");
+  };
+  auto score = [&](const std::string& name, long u, double loss, double gap, const std::vector<double>& learned,
+                   double vio_replay) {
+    double n1 = 0, s1 = 0;  // the rollouts' violating states (true g = 1)
+    for (size_t i = 0; i < learned.size(); ++i)
+      if (ro.truth[i] >= 1.0) n1 += 1, s1 += learned[i];
+    const double vio_roll = n1 > 0 ? s1 / n1 : std::nan("");
     const auto st = rl::analysis::compare_feasibility(learned, ro.truth, eps);
     const auto cal = rl::analysis::calibration(learned, ro.truth, {0, 1e-3, 1});
     // the floor the max-over-mean bias b would build alone (max targets only)
@@ -549,15 +571,19 @@ int g_fit(const std::vector<std::string>& argv) {
     if (loss >= 0) std::snprintf(l, sizeof l, "%.6f", loss);
     if (gap >= 0) std::snprintf(gp, sizeof gp, "%.5f", gap);
     if (!std::isnan(pred)) std::snprintf(pf, sizeof pf, "%.4f", pred);
-    std::printf("%-10s %9ld %10s %10s %10s %10.4f %9.4f %9.4f %9.4f\n", name.c_str(), u, l, gp, pf, cal[0].mean_learned,
-                st.bias, st.sd, st.misclassified);
+    std::printf("%-10s %9ld %10s %10s %10s %10.4f %9.4f %9.4f %9.4f %9.4f %9.4f\n", name.c_str(), u, l, gp, pf,
+                cal[0].mean_learned, st.bias, st.sd, st.misclassified, vio_replay, vio_roll);
     if (csv)
-      std::fprintf(csv, "%s,%ld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", name.c_str(), u, loss, gap, pred,
-                   cal[0].mean_learned, st.bias, st.sd, st.misclassified);
+      std::fprintf(csv, "%s,%ld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", name.c_str(), u, loss, gap, pred,
+                   cal[0].mean_learned, st.bias, st.sd, st.misclassified, vio_replay, vio_roll);
     std::fflush(stdout);
   };
-  score("trial", run.at_step, -1, -1, learned_at(ro, [&](const rl::nn::Mat<float>& X, const rl::nn::Mat<float>& U,
-                                                         Eigen::VectorXf& g) { run.algo->feasibility(X, U, g); }));
+  {
+    auto trial_g = [&](const rl::nn::Mat<float>& X, const rl::nn::Mat<float>& U, Eigen::VectorXf& g) {
+      run.algo->feasibility(X, U, g);
+    };
+    score("trial", run.at_step, -1, -1, learned_at(ro, trial_g), replay_violating(trial_g));
+  }
   for (const std::string& red : reductions) {
     rl::Settings s = run.info.settings;
     s.set("g_target=" + red, "--g-target");
@@ -578,10 +604,10 @@ int g_fit(const std::vector<std::string>& argv) {
       gap += fit.last_g_twin_gap();
       if (u % every == 0 || u == updates) {
         const long n = u % every == 0 ? every : u % every;
-        score(red, u, loss / double(n), gap / double(n),
-              learned_at(ro, [&](const rl::nn::Mat<float>& X, const rl::nn::Mat<float>& U, Eigen::VectorXf& g) {
-                fit.feasibility(X, U, g);
-              }));
+        auto fit_g = [&](const rl::nn::Mat<float>& X, const rl::nn::Mat<float>& U, Eigen::VectorXf& g) {
+          fit.feasibility(X, U, g);
+        };
+        score(red, u, loss / double(n), gap / double(n), learned_at(ro, fit_g), replay_violating(fit_g));
         loss = gap = 0;
       }
     }
