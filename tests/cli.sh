@@ -174,10 +174,21 @@ check analyze-feas-nofinal 2 "$FDPI" analyze feasibility "$tmp/unfinished"
 expect analyze-feas-nofinal "has not finished; --snapshot"
 check analyze-snap-none 2 "$FDPI" analyze feasibility "$tmp/unfinished" --snapshot
 expect analyze-snap-none "holds no state checkpoint"
+[ ! -e "$tmp/unfinished/state" ] || { echo "FAIL analyze-snap-none: it wrote into the run folder"; fail=1; }
 # g-fit: fresh G twins on the checkpoint's replay, the policy fixed; one row per reduction and interval
 check analyze-gfit 0 "$FDPI" analyze g-fit "$tmp/fd" --updates 600 --every 300 --states 2000 --g-target max,mean --csv "$tmp/gfit.csv"
 expect analyze-gfit "replay (2800 samples"
 [ "$(grep -c '^max,\|^mean,' "$tmp/gfit.csv")" = 4 ] || { echo "FAIL analyze-gfit: csv rows"; cat "$tmp/gfit.csv"; fail=1; }
+# --init trial starts from the trial's own twins: one update leaves the floor next to the trial's,
+# fresh twins start far from it
+check analyze-gfit-init 0 "$FDPI" analyze g-fit "$tmp/fd" --updates 1 --states 2000 --g-target max --init trial --csv "$tmp/gi.csv"
+check analyze-gfit-fresh1 0 "$FDPI" analyze g-fit "$tmp/fd" --updates 1 --states 2000 --g-target max --csv "$tmp/gf.csv"
+python3 -c "
+import csv, sys
+t, f = (list(csv.DictReader(open(p))) for p in sys.argv[1:])
+trial, warm, fresh = float(t[0]['floor']), float(t[1]['floor']), float(f[1]['floor'])
+assert abs(warm - trial) < 0.02 and abs(fresh - trial) > 0.1, (trial, warm, fresh)" "$tmp/gi.csv" "$tmp/gf.csv" \
+  || { echo "FAIL analyze-gfit-init"; fail=1; }
 check analyze-gfit-bad 2 "$FDPI" analyze g-fit "$tmp/fd" --g-target median
 expect analyze-gfit-bad "max, mean, min"
 check analyze-gfit-sac 2 "$FDPI" analyze g-fit "$tmp/sac"
@@ -191,6 +202,14 @@ check analyze-replay 0 "$FDPI" analyze feasibility "$tmp/fd" --states 2000 --sna
 expect analyze-replay "replay, newest 20k"
 python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert [c['samples'] for c in j['replay_check']]==['replay, all','replay, newest 20k','rollouts']; assert j['replay_check'][0]['n_violating']+j['replay_check'][0]['n_other']==51200" \
   "$tmp/rc/feasibility.json" || { echo "FAIL analyze-replay: json"; fail=1; }
+# the replay check's violating share is the replay's (its progress row at 2800), within sampling error
+python3 -c "
+import csv, json, math, sys
+j = json.load(open(sys.argv[1])); r = j['replay_check'][0]
+share = [float(x['ViolationShare']) for x in csv.DictReader(open(sys.argv[2])) if x['TotalEnvSteps'] == '2800'][0]
+n = r['n_violating'] + r['n_other']; got = r['n_violating'] / n
+assert abs(got - share) < 5 * math.sqrt(share * (1 - share) / n) + 1e-9, (got, share)" \
+  "$tmp/rc/feasibility.json" "$tmp/fd/progress.csv" || { echo "FAIL analyze-replay: violating share"; fail=1; }
 check analyze-traj-snap 0 "$FDPI" analyze trajectories "$tmp/fd" --steps 300 --snapshot --out "$tmp/snap/t.svg"
 check analyze-viol 0 "$FDPI" analyze violation "$tmp/fd" --svg "$tmp/v.svg"
 want=$(python3 -c "

@@ -106,7 +106,7 @@ class ReplayBuffer final : public RecordRing {
   template <typename S>
   void sample_recent(int n, size_t recent, Batch<S>& b) {
     recent = std::min(recent, size_);
-    b.resize(n, obs_, act_);
+    b.resize(recent == 0 ? 0 : n, obs_, act_);  // nothing stored: an empty batch
     if (recent == 0) return;
     for (int k = 0; k < n; ++k) copy_to((next_ + cap_ - 1 - size_t(rng_.below(recent))) % cap_, k, b);
   }

@@ -157,8 +157,10 @@ void load_learner(LoadedRun& r, const fs::path& dir, const std::string& cmd, boo
     return;
   }
   // the trainer's whole state as the resume reads it
+  // (checked before the store exists: its constructor would create the folder)
+  if (!fs::exists(dir / "state" / "checkpoint.bin") && !fs::exists(dir / "state" / "checkpoint.prev.bin"))
+    throw UsageError(cmd + ": " + (dir / "state").string() + " holds no state checkpoint");
   rl::TrialStore store(dir / "state");
-  if (!store.has_checkpoint()) throw UsageError(cmd + ": " + (dir / "state").string() + " holds no state checkpoint");
   std::string note;
   const auto payload = store.load(note);
   if (!note.empty()) std::fprintf(stderr, "warning: %s\n", note.c_str());
@@ -254,7 +256,7 @@ int feasibility(const std::vector<std::string>& argv) {
     if (!run.algo->feasibility(X, U, g))
       throw UsageError("fdpi analyze feasibility: " + run.info.algo + " learns no feasibility function (SAC-FPI or SAC-FDPI)");
   }
-  const long states = long(args.integer("states", 100000, 1, 100000000));
+  const long states = long(args.integer("states", 100000, 1, 10000000));
   const int tail = int(args.integer("tail", 200, 0, 100000));
   const uint64_t seed = args.seed("seed", 0);
   const bool det = args.has("deterministic");
@@ -497,7 +499,7 @@ int g_fit(const std::vector<std::string>& argv) {
     throw UsageError(cmd + ": --init is fresh (new twins) or trial (the trial's own G twins and targets), not '" + init + "'");
   const long updates = long(args.integer("updates", 50000, 1, 100000000));
   const long every = long(args.integer("every", std::min(updates, 10000L), 1, updates));
-  const long states = long(args.integer("states", 100000, 1, 100000000));
+  const long states = long(args.integer("states", 100000, 1, 10000000));
   const int tail = int(args.integer("tail", 200, 0, 100000));
   const uint64_t seed = args.seed("seed", 0);
   try {  // before the (slow) load of the replay
