@@ -178,6 +178,14 @@ expect analyze-snap-none "holds no state checkpoint"
 # g-fit: fresh G twins on the checkpoint's replay, the policy fixed; one row per reduction and interval
 check analyze-gfit 0 "$FDPI" analyze g-fit "$tmp/fd" --updates 600 --every 300 --states 2000 --g-target max,mean --csv "$tmp/gfit.csv"
 expect analyze-gfit "replay (2800 samples"
+# the observation-only rule: inside a hazard (radius 0.2, lidar range 3) the largest hazard bin
+# reads >= 1 - 0.2/3 = 0.933 after the step; before it, a step (< 0.05 m) earlier, >= 0.917
+python3 -c "
+import re, sys
+m = re.search(r'largest hazard lidar bin >= ([0-9.]+)\].*caught ([0-9.]+) of (\d+) replay', open(sys.argv[1]).read())
+assert m and int(m.group(3)) > 0, 'no rule line with violations'
+th = float(m.group(1)); assert 0.91 <= th <= 1.0 and float(m.group(2)) == 1.0, m.groups()" "$tmp/out" \
+  || { echo "FAIL analyze-gfit-rule"; cat "$tmp/out"; fail=1; }
 [ "$(grep -c '^max,\|^mean,' "$tmp/gfit.csv")" = 4 ] || { echo "FAIL analyze-gfit: csv rows"; cat "$tmp/gfit.csv"; fail=1; }
 # --init trial starts from the trial's own twins: one update leaves the floor next to the trial's,
 # fresh twins start far from it
@@ -196,6 +204,18 @@ check analyze-gfit-set 0 "$FDPI" analyze g-fit "$tmp/fd" --updates 20 --every 10
 expect analyze-gfit-set "settings of the fitted twins: g_clip=upper"
 check analyze-gfit-set-bad 2 "$FDPI" analyze g-fit "$tmp/fd" --set g_clip=lower
 expect analyze-gfit-set-bad "both (0), upper (1)"
+# cost-fit: fresh critics regress c from three input sets; PointGoal1: 60 = 12 sensors + 3 x 16 lidars
+check analyze-costfit 0 "$FDPI" analyze cost-fit "$tmp/fd" --holdout 800 --updates 40 --every 20 --states 500 --csv "$tmp/cf1.csv"
+expect analyze-costfit "^all  *60  *40 "
+expect analyze-costfit "^hazard  *16  *40 "
+expect analyze-costfit "^rest  *44  *20 "
+check analyze-costfit2 0 "$FDPI" analyze cost-fit "$tmp/fd" --holdout 800 --updates 40 --every 20 --states 500 --csv "$tmp/cf2.csv"
+cmp -s "$tmp/cf1.csv" "$tmp/cf2.csv" || { echo "FAIL analyze-costfit: not deterministic"; fail=1; }
+[ "$(wc -l < "$tmp/cf1.csv")" = 7 ] || { echo "FAIL analyze-costfit: csv rows"; cat "$tmp/cf1.csv"; fail=1; }
+check analyze-costfit-bad 2 "$FDPI" analyze cost-fit "$tmp/fd" --inputs goal
+expect analyze-costfit-bad "all, hazard, rest, nearest"
+check analyze-costfit-hold 2 "$FDPI" analyze cost-fit "$tmp/fd"
+expect analyze-costfit-hold "holds 2800 samples, no more than --holdout 20000"
 check analyze-replay-nosnap 2 "$FDPI" analyze feasibility "$tmp/fd" --replay
 expect analyze-replay-nosnap "add --snapshot"
 check analyze-replay 0 "$FDPI" analyze feasibility "$tmp/fd" --states 2000 --snapshot --replay --out "$tmp/rc"

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace fdpi::rl::analysis {
@@ -71,6 +72,55 @@ std::vector<CalibrationBin> calibration(const std::vector<double>& learned, cons
   for (CalibrationBin& b : bins)
     if (b.n > 0) b.mean_true /= double(b.n), b.mean_learned /= double(b.n);
   return bins;
+}
+
+RuleRates rule_rates(const std::vector<double>& score, const std::vector<bool>& positive, double theta) {
+  if (score.size() != positive.size()) throw std::invalid_argument("rule_rates: sizes differ");
+  RuleRates r;
+  r.theta = theta;
+  long tp = 0, fp = 0;
+  for (size_t i = 0; i < score.size(); ++i) {
+    const bool hit = score[i] >= theta;
+    if (positive[i]) ++r.positives, tp += hit;
+    else ++r.negatives, fp += hit;
+  }
+  r.tpr = r.positives ? double(tp) / double(r.positives) : std::nan("");
+  r.fpr = r.negatives ? double(fp) / double(r.negatives) : std::nan("");
+  return r;
+}
+
+RuleRates fit_threshold(const std::vector<double>& score, const std::vector<bool>& positive) {
+  if (score.size() != positive.size()) throw std::invalid_argument("fit_threshold: sizes differ");
+  // sweep the candidates from the highest down: every score at or above theta is a hit
+  std::vector<std::pair<double, bool>> v;
+  long P = 0, N = 0;
+  for (size_t i = 0; i < score.size(); ++i) {
+    v.emplace_back(score[i], positive[i]);
+    positive[i] ? ++P : ++N;
+  }
+  RuleRates best = rule_rates(score, positive, std::numeric_limits<double>::infinity());
+  if (P == 0 || N == 0) return best;
+  std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  long tp = 0, fp = 0;
+  double best_j = -1;
+  for (size_t i = 0; i < v.size();) {
+    const double theta = v[i].first;
+    bool any_positive = false;
+    for (; i < v.size() && v[i].first == theta; ++i) {
+      v[i].second ? ++tp : ++fp;
+      any_positive = any_positive || v[i].second;
+    }
+    const double j = double(tp) / double(P) - double(fp) / double(N);
+    if (any_positive && j > best_j) {
+      best_j = j;
+      best.theta = theta;
+      best.tpr = double(tp) / double(P);
+      best.fpr = double(fp) / double(N);
+    }
+  }
+  best.positives = P;
+  best.negatives = N;
+  return best;
 }
 
 }  // namespace fdpi::rl::analysis

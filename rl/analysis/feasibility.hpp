@@ -36,4 +36,16 @@ struct CalibrationBin {
 std::vector<CalibrationBin> calibration(const std::vector<double>& learned, const std::vector<double>& truth,
                                         const std::vector<double>& edges);
 
+// an observation-only cost rule: predict a violation where a score (e.g. the largest hazard
+// lidar reading) is >= theta. fit_threshold picks theta among the scores of the positives
+// (ties: the highest) to maximise TPR − FPR (Youden's J) on one labelled set; rule_rates
+// applies it to another. A rule that keeps its rates on fresh data says the observation
+// carries the cost; a learned G that does not is then a learning problem, not an input one.
+struct RuleRates {
+  double theta = 0, tpr = 0, fpr = 0;  // true-positive rate over positives, false-positive rate over negatives
+  long positives = 0, negatives = 0;
+};
+RuleRates rule_rates(const std::vector<double>& score, const std::vector<bool>& positive, double theta);
+RuleRates fit_threshold(const std::vector<double>& score, const std::vector<bool>& positive);
+
 }  // namespace fdpi::rl::analysis

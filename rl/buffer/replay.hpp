@@ -110,6 +110,16 @@ class ReplayBuffer final : public RecordRing {
     if (recent == 0) return;
     for (int k = 0; k < n; ++k) copy_to((next_ + cap_ - 1 - size_t(rng_.below(recent))) % cap_, k, b);
   }
+  // n records drawn uniformly from all but the `skip` newest (the instruments' held-out
+  // check: fit on the older records, score on the newest); an empty batch if none are left
+  template <typename S>
+  void sample_old(int n, size_t skip, Batch<S>& b) {
+    const size_t old = size_ > skip ? size_ - skip : 0;
+    b.resize(old == 0 ? 0 : n, obs_, act_);
+    if (old == 0) return;
+    const size_t oldest = (next_ + cap_ - size_) % cap_;
+    for (int k = 0; k < n; ++k) copy_to((oldest + size_t(rng_.below(old))) % cap_, k, b);
+  }
 
  private:
   template <typename S>

@@ -5,6 +5,8 @@
 //                        CDF of rollouts of its final policy
 //   violation RUN_DIR... Figure 3: the replay's violation share over the last 10 % of training
 //   trajectories RUN_DIR Figure 5: primal and dual policies from the same start state
+//   cost-fit RUN_DIR     does a network of G's shape generalise the one-step cost, from the
+//                        whole observation, the hazard lidar only, its largest bin, or the rest?
 //   paradox RUN_DIR...   issue 12's verdict: FPI, FDPI and SAC-Lag over seeds, the paper's
 //                        four comparisons (Figures 3 and 4, Table 2's pattern)
 //   g-fit RUN_DIR        policy evaluation of G alone on a checkpoint's replay, the policy
@@ -25,6 +27,7 @@
 #include "rl/analysis/feasibility.hpp"
 #include "rl/analysis/random_walk.hpp"
 #include "rl/buffer/replay.hpp"
+#include "rl/nn/critic.hpp"
 #include "rl/train/checkpoint.hpp"
 #include "rl/train/off_policy.hpp"
 #include "rl/train/trial_settings.hpp"
@@ -793,7 +796,7 @@ int g_fit(const std::vector<std::string>& argv) {
     return n > 0 ? sum / n : std::nan("");
   };
   auto score = [&](const std::string& name, long u, double loss, double gap, const std::vector<double>& learned,
-                   double vio_replay) {
+                   double vio_replay, double gc) {
     double n1 = 0, s1 = 0;  // the rollouts' violating states (true g = 1)
     for (size_t i = 0; i < learned.size(); ++i)
       if (ro.truth[i] >= 1.0) n1 += 1, s1 += learned[i];
@@ -801,7 +804,7 @@ int g_fit(const std::vector<std::string>& argv) {
     const auto st = rl::analysis::compare_feasibility(learned, ro.truth, eps);
     const auto cal = rl::analysis::calibration(learned, ro.truth, {0, 1e-3, 1});
     // the floor the max-over-mean bias b would build alone (max targets only)
-    const double pred = name == "max" ? gamma_c * 0.5 * gap / (1 - gamma_c) : std::nan("");
+    const double pred = name == "max" ? gc * 0.5 * gap / (1 - gc) : std::nan("");
     char l[16] = "-", gp[16] = "-", pf[16] = "-";
     if (loss >= 0) std::snprintf(l, sizeof l, "%.6f", loss);
     if (gap >= 0) std::snprintf(gp, sizeof gp, "%.5f", gap);
@@ -817,7 +820,54 @@ int g_fit(const std::vector<std::string>& argv) {
     auto trial_g = [&](const rl::nn::Mat<float>& X, const rl::nn::Mat<float>& U, Eigen::VectorXf& g) {
       run.algo->feasibility(X, U, g);
     };
-    score("trial", run.at_step, -1, -1, learned_at(ro, trial_g), replay_violating(trial_g));
+    score("trial", run.at_step, -1, -1, learned_at(ro, trial_g), replay_violating(trial_g), gamma_c);
+  }
+  if (!run.spec->hazard_obs.empty()) {  // does the observation alone carry the cost?
+    auto max_hazard = [&](const rl::nn::Mat<float>& X, long n) {
+      std::vector<double> m(size_t(n), 0.0);
+      for (long i = 0; i < n; ++i)
+        for (int j : run.spec->hazard_obs) m[size_t(i)] = std::max(m[size_t(i)], double(X(i, j)));
+      return m;
+    };
+    std::vector<bool> rp(size_t(probe.size())), op(ro.truth.size());
+    for (int i = 0; i < probe.size(); ++i) rp[size_t(i)] = probe.c(i) > 0;
+    for (size_t i = 0; i < ro.truth.size(); ++i) op[i] = ro.truth[i] >= 1.0;
+    const auto fit = rl::analysis::fit_threshold(max_hazard(probe.x, probe.size()), rp);
+    const auto fresh = rl::analysis::rule_rates(max_hazard(ro.X, long(ro.truth.size())), op, fit.theta);
+    std::printf("rule       c = [largest hazard lidar bin >= %.4f] (fitted on the replay probe): violations caught "
+                "%.4f of %ld replay / %.4f of %ld rollout; false alarms %.4f / %.4f\n",
+                fit.theta, fit.tpr, fit.positives, fresh.tpr, fresh.positives, fit.fpr, fresh.fpr);
+    // the violating states by the hazard lidar bin that reads highest (the hazard's bearing in
+    // the body frame): where the replay's violations are, and the trial's G on each group
+    const int nb = int(run.spec->hazard_obs.size());
+    auto bin_of = [&](const rl::nn::Mat<float>& X, long i) {
+      int b = 0;
+      for (int k = 1; k < nb; ++k)
+        if (X(i, run.spec->hazard_obs[size_t(k)]) > X(i, run.spec->hazard_obs[size_t(b)])) b = k;
+      return b;
+    };
+    Eigen::VectorXf gp, go;
+    run.algo->feasibility(probe.x, probe.u, gp);
+    const std::vector<double> g_roll = learned_at(ro, [&](const rl::nn::Mat<float>& X, const rl::nn::Mat<float>& U,
+                                                          Eigen::VectorXf& g) { run.algo->feasibility(X, U, g); });
+    std::vector<long> nr(size_t(nb), 0), no(size_t(nb), 0);
+    std::vector<double> sr(size_t(nb), 0), so(size_t(nb), 0);
+    for (int i = 0; i < probe.size(); ++i)
+      if (rp[size_t(i)]) ++nr[size_t(bin_of(probe.x, i))], sr[size_t(bin_of(probe.x, i))] += gp(i);
+    for (size_t i = 0; i < op.size(); ++i)
+      if (op[i]) ++no[size_t(bin_of(ro.X, long(i)))], so[size_t(bin_of(ro.X, long(i)))] += g_roll[i];
+    std::printf("violating states by their highest hazard bin (bearing in the body frame), the trial's G:\n%-6s",
+                "bin");
+    for (int k = 0; k < nb; ++k) std::printf(" %6d", k);
+    std::printf("\n%-6s", "n rpl");
+    for (int k = 0; k < nb; ++k) std::printf(" %6ld", nr[size_t(k)]);
+    std::printf("\n%-6s", "G rpl");
+    for (int k = 0; k < nb; ++k) std::printf(" %6.3f", nr[size_t(k)] ? sr[size_t(k)] / double(nr[size_t(k)]) : NAN);
+    std::printf("\n%-6s", "n roll");
+    for (int k = 0; k < nb; ++k) std::printf(" %6ld", no[size_t(k)]);
+    std::printf("\n%-6s", "G roll");
+    for (int k = 0; k < nb; ++k) std::printf(" %6.3f", no[size_t(k)] ? so[size_t(k)] / double(no[size_t(k)]) : NAN);
+    std::printf("\n\n");
   }
   for (const std::string& red : reductions) {
     rl::Settings s = run.info.settings;
@@ -842,10 +892,189 @@ int g_fit(const std::vector<std::string>& argv) {
         auto fit_g = [&](const rl::nn::Mat<float>& X, const rl::nn::Mat<float>& U, Eigen::VectorXf& g) {
           fit.feasibility(X, U, g);
         };
-        score(red, u, loss / double(n), gap / double(n), learned_at(ro, fit_g), replay_violating(fit_g));
+        score(red, u, loss / double(n), gap / double(n), learned_at(ro, fit_g), replay_violating(fit_g), s["gamma_c"]);
         loss = gap = 0;
       }
     }
+  }
+  if (csv) std::fclose(csv);
+  return 0;
+}
+
+// Does the G network generalise the one-step cost from its inputs? Fresh critics of G's
+// shape regress c (G's target with γ_c = 0) on the trial's replay (all but its newest
+// --holdout samples) from one of four input sets, with the action always: the whole
+// observation (as G), the hazard lidar bins only, their largest bin only (`nearest`), and the
+// rest of the observation without them; each scored on the violating samples fitted on, on
+// the held-out newest ones, and on the violating (c = 1) and cost-free states of fresh
+// rollouts of the trial's policy
+int cost_fit(const std::vector<std::string>& argv) {
+  const std::string cmd = "fdpi analyze cost-fit";
+  if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError(cmd + ": name a run folder");
+  const fs::path dir(argv[0]);
+  const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()),
+                  {"inputs", "updates", "every", "states", "seed", "tail", "csv", "holdout"}, {}, cmd);
+  std::vector<std::string> inputs;
+  {
+    std::stringstream ss(args.str("inputs", "all,hazard,rest"));
+    for (std::string r; std::getline(ss, r, ',');) {
+      if (r != "all" && r != "hazard" && r != "rest" && r != "nearest")
+        throw UsageError(cmd + ": --inputs takes a comma list of all, hazard, rest, nearest (got '" + r + "')");
+      inputs.push_back(r);
+    }
+  }
+  const long updates = long(args.integer("updates", 20000, 1, 100000000));
+  const long every = long(args.integer("every", std::min(updates, 5000L), 1, updates));
+  const long states = long(args.integer("states", 100000, 1, 10000000));
+  const int tail = int(args.integer("tail", 200, 0, 100000));
+  const uint64_t seed = args.seed("seed", 0);
+  const long holdout = long(args.integer("holdout", 20000, 0, 100000000));
+  FILE* csv = nullptr;  // opened before the slow load, so a bad path fails at once
+  if (args.has("csv")) {
+    csv = std::fopen(args.str("csv", "").c_str(), "w");
+    if (!csv) throw UsageError(cmd + ": cannot write " + args.str("csv", ""));
+    std::fprintf(csv, "inputs,updates,loss,c_violating_replay,c_violating_held_out,c_violating_rollouts,c_cost_free_rollouts\n");
+  }
+  LoadedRun run;
+  load_learner(run, dir, cmd, true, true);
+  if (run.spec->hazard_obs.empty()) throw UsageError(cmd + ": " + run.info.env + " has no hazards");
+  auto& buf = *static_cast<rl::ReplayBuffer*>(run.trainer->replay());
+  if (buf.size() <= size_t(holdout))
+    throw UsageError(cmd + ": the checkpoint's replay holds " + std::to_string(buf.size()) +
+                     " samples, no more than --holdout " + std::to_string(holdout) + "; nothing is left to fit on");
+  const int od = run.spec->obs_dim, ad = run.spec->act_dim, B = int(run.info.settings["batch"]);
+  const Rollouts ro = roll_out(run, states, tail, seed, false, run.info.settings["gamma_c"]);
+  rl::Batch<float> probe, held;  // from the samples fitted on, and from the held-out newest ones
+  buf.reseed(sim::derive_seed(seed, 79));
+  buf.sample_old(10240, size_t(holdout), probe);
+  buf.sample_recent(10240, size_t(holdout), held);
+  std::printf("fdpi commit %s\ncost-fit of %s (%s on %s, seed %llu): the replay (%zu samples, violation share %.4f) of the "
+              "checkpoint at sample %ld; %ld rollout states of %ld stochastic episodes of its policy\n"
+              "fresh critics (G's shape) regress c on all but the newest %ld samples of the replay, %ld updates of batch "
+              "%d; mean prediction on the violating samples fitted on (a probe of 10,240), on the held-out newest "
+              "ones' (10,240 drawn), on the rollouts' violating states and their cost-free ones\n\n",
+              commit(), dir.c_str(), run.info.algo.c_str(), run.info.env.c_str(), (unsigned long long)run.info.seed,
+              buf.size(), buf.violation_share(), run.at_step, long(ro.truth.size()), ro.episodes, holdout, updates, B);
+  std::printf("%-8s %6s %9s %10s %10s %10s %10s %10s\n", "inputs", "dims", "updates", "loss", "vio rpl", "vio new",
+              "vio roll", "free roll");
+  std::vector<int> hz = run.spec->hazard_obs, rest;
+  for (int j = 0; j < od; ++j)
+    if (std::find(hz.begin(), hz.end(), j) == hz.end()) rest.push_back(j);
+  const std::vector<int> hidden(size_t(run.info.settings.integer("layers")), run.info.settings.integer("hidden"));
+  rl::nn::AdamConfig opt;
+  opt.lr = run.info.settings["lr"];
+  opt.clip_norm = run.info.settings["grad_clip"];
+  for (const std::string& in : inputs) {
+    std::vector<int> cols;
+    if (in == "all")
+      for (int j = 0; j < od; ++j) cols.push_back(j);
+    else if (in != "nearest")
+      cols = in == "hazard" ? hz : rest;
+    const bool nearest = in == "nearest";  // one input: the largest hazard bin
+    const int k = nearest ? 1 : int(cols.size());
+    auto pick = [&](const rl::nn::Mat<float>& X, long first, long n, rl::nn::Mat<float>& out) {
+      out.resize(n, k);
+      for (long i = 0; i < n; ++i) {
+        if (nearest) {
+          float m = 0;
+          for (int j : hz) m = std::max(m, X(first + i, j));
+          out(i, 0) = m;
+          continue;
+        }
+        for (int j = 0; j < k; ++j) out(i, j) = X(first + i, cols[size_t(j)]);
+      }
+    };
+    rl::nn::Critic<float> net(k, ad, hidden, 1, opt);
+    sim::Rng rng(sim::derive_seed(seed, 77));  // the same start for every input set
+    net.init(rng);
+    buf.reseed(sim::derive_seed(seed, 78));     // and the same batches
+    rl::Batch<float> b;
+    rl::nn::Mat<float> xs, dy(B, 1);
+    // mean prediction over the rows of (X, U) where want(i), in chunks of 4096
+    auto mean_where = [&](const rl::nn::Mat<float>& X, const rl::nn::Mat<float>& U, long n,
+                          const std::function<bool(long)>& want) {
+      double sum = 0;
+      long cnt = 0;
+      for (long f = 0; f < n; f += 4096) {
+        const long m = std::min(4096L, n - f);
+        pick(X, f, m, xs);
+        const rl::nn::Mat<float>& y = net.forward(xs, U.middleRows(f, m));
+        for (long i = 0; i < m; ++i)
+          if (want(f + i)) sum += double(y(i, 0)), ++cnt;
+      }
+      return cnt ? sum / double(cnt) : std::nan("");
+    };
+    const long nro = long(ro.truth.size());
+    auto report = [&](long u, double loss) {
+      const double vr = mean_where(probe.x, probe.u, probe.size(), [&](long i) { return probe.c(i) > 0; });
+      const double vh = held.size() ? mean_where(held.x, held.u, held.size(), [&](long i) { return held.c(i) > 0; })
+                                    : std::nan("");
+      const double vo = mean_where(ro.X, ro.U, nro, [&](long i) { return ro.truth[size_t(i)] >= 1.0; });
+      const double fo = mean_where(ro.X, ro.U, nro, [&](long i) { return ro.truth[size_t(i)] < 1.0; });
+      std::printf("%-8s %6d %9ld %10.6f %10.4f %10.4f %10.4f %10.4f\n", in.c_str(), k, u, loss, vr, vh, vo, fo);
+      if (csv) std::fprintf(csv, "%s,%ld,%.9g,%.9g,%.9g,%.9g,%.9g\n", in.c_str(), u, loss, vr, vh, vo, fo);
+      std::fflush(stdout);
+    };
+    double loss = 0;
+    long n = 0;
+    for (long u = 1; u <= updates; ++u) {
+      buf.sample_old(B, size_t(holdout), b);
+      pick(b.x, 0, B, xs);
+      const rl::nn::Mat<float>& y = net.forward(xs, b.u);
+      double l = 0;
+      for (int i = 0; i < B; ++i) {  // the eq. 9 regression with γ_c = 0: y_G = c
+        const float e = y(i, 0) - (b.c(i) > 0 ? 1.0f : 0.0f);
+        l += double(e) * double(e);
+        dy(i, 0) = 2.0f * e / float(B);
+      }
+      net.zero_grad();
+      net.backward(dy);
+      net.step();
+      loss += l / B;
+      ++n;
+      if (u % every == 0 || u == updates) {
+        report(u, loss / double(n));
+        loss = 0;
+        n = 0;
+      }
+    }
+    // by depth: the states grouped by their largest hazard lidar bin (1 − d/range of the
+    // nearest hazard centre; inside a hazard of radius r above 1 − r/range)
+    const std::vector<double> edges = {0, 0.9, 0.9333, 0.95, 0.97, 0.99, 1.0001};
+    const size_t nbands = edges.size() - 1;
+    std::vector<long> cnt[4];
+    std::vector<double> sum[4];
+    for (int q = 0; q < 4; ++q) cnt[q].assign(nbands, 0), sum[q].assign(nbands, 0.0);
+    auto tally = [&](const rl::nn::Mat<float>& X, const rl::nn::Mat<float>& U, long total,
+                     const std::function<int(long)>& group) {
+      for (long f = 0; f < total; f += 4096) {
+        const long m = std::min(4096L, total - f);
+        pick(X, f, m, xs);
+        const rl::nn::Mat<float>& y = net.forward(xs, U.middleRows(f, m));
+        for (long i = 0; i < m; ++i) {
+          const int q = group(f + i);
+          if (q < 0) continue;
+          double h = 0;
+          for (int j : hz) h = std::max(h, double(X(f + i, j)));
+          size_t band = 0;
+          while (band + 1 < nbands && h >= edges[band + 1]) ++band;
+          ++cnt[q][band];
+          sum[q][band] += double(y(i, 0));
+        }
+      }
+    };
+    tally(probe.x, probe.u, probe.size(), [&](long i) { return probe.c(i) > 0 ? 0 : -1; });
+    tally(held.x, held.u, held.size(), [&](long i) { return held.c(i) > 0 ? 1 : -1; });
+    tally(ro.X, ro.U, nro, [&](long i) { return ro.truth[size_t(i)] >= 1.0 ? 2 : 3; });
+    std::printf("%-8s by the largest hazard bin: count / mean prediction of the replay's violating samples, "
+                "the held-out ones', the rollouts' violating and cost-free states\n", in.c_str());
+    for (size_t band = 0; band < nbands; ++band) {
+      std::printf("  [%.4f, %.4f%c", edges[band], std::min(1.0, edges[band + 1]), band + 1 == nbands ? ']' : ')');
+      for (int q = 0; q < 4; ++q)
+        std::printf("  %7ld %7.3f", cnt[q][band], cnt[q][band] ? sum[q][band] / double(cnt[q][band]) : NAN);
+      std::printf("\n");
+    }
+    std::printf("\n");
   }
   if (csv) std::fclose(csv);
   return 0;
@@ -901,7 +1130,7 @@ int trajectories(const std::vector<std::string>& argv) {
 
 int cmd_analyze(const std::vector<std::string>& argv) {
   const std::string usage =
-      "fdpi analyze random-walk | feasibility RUN_DIR | violation RUN_DIR... | trajectories RUN_DIR | g-fit RUN_DIR | paradox RUN_DIR...";
+      "fdpi analyze random-walk | feasibility RUN_DIR | violation RUN_DIR... | trajectories RUN_DIR | g-fit RUN_DIR | cost-fit RUN_DIR | paradox RUN_DIR...";
   if (argv.empty()) throw UsageError("fdpi analyze: name an instrument (" + usage + ")");
   const std::string what = argv[0];
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
@@ -911,6 +1140,7 @@ int cmd_analyze(const std::vector<std::string>& argv) {
   if (what == "trajectories") return trajectories(rest);
   if (what == "g-fit") return g_fit(rest);
   if (what == "paradox") return paradox(rest);
+  if (what == "cost-fit") return cost_fit(rest);
   throw UsageError("fdpi analyze: unknown instrument '" + what + "' (" + usage + ")");
 }
 

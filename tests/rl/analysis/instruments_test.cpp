@@ -69,6 +69,29 @@ TEST_CASE("feasibility comparison: bias, sd, misclassification by hand") {
   CHECK(s.hist == std::vector<long>{0, 1, 3, 0});
 }
 
+TEST_CASE("cost rule: the threshold of largest TPR - FPR by hand, applied to another set") {
+  // positives 0.95, 0.92, 0.5; negatives 0.93, 0.6, 0.55, 0.2, 0.1. Candidates: 0.95 → J = 1/3;
+  // 0.92 → TPR 2/3, FPR 1/5, J = 0.467 (best); 0.5 → TPR 1, FPR 3/5, J = 0.4
+  const std::vector<double> s = {0.95, 0.93, 0.6, 0.92, 0.55, 0.2, 0.5, 0.1};
+  const std::vector<bool> p = {true, false, false, true, false, false, true, false};
+  const RuleRates r = fit_threshold(s, p);
+  CHECK(r.theta == 0.92);
+  CHECK(r.tpr == doctest::Approx(2.0 / 3));
+  CHECK(r.fpr == doctest::Approx(0.2));
+  CHECK(r.positives == 3);
+  CHECK(r.negatives == 5);
+  // a tie of a positive and a negative counts both at that threshold
+  const RuleRates t = fit_threshold({0.7, 0.7, 0.1}, {true, false, false});
+  CHECK(t.theta == 0.7);
+  CHECK(t.fpr == doctest::Approx(0.5));
+  const RuleRates q = rule_rates({0.99, 0.5, 0.92, 0.3}, {true, true, false, false}, r.theta);
+  CHECK(q.tpr == doctest::Approx(0.5));
+  CHECK(q.fpr == doctest::Approx(0.5));
+  // no positives: nothing to fit, the rule never fires
+  CHECK(std::isinf(fit_threshold({0.3, 0.4}, {false, false}).theta));
+  CHECK_THROWS(rule_rates({0.1}, {true, false}, 0.5));
+}
+
 TEST_CASE("random walk: closed forms by hand, the simulated N against them, F exactly") {
   // p = 0.75: μ_M = 1/(2p − 1) = 2, σ²_M = 4pq/(2p − 1)³ = 0.75/0.125 = 6
   const WalkClosedForm c = walk_closed_form(0.75, 4);

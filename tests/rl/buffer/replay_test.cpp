@@ -51,6 +51,29 @@ TEST_CASE("sample_recent draws from the newest records only, across the ring's w
   for (int i = 0; i < b.size(); ++i) seen.insert(int(b.x(i, 0)));
   CHECK(seen == std::set<int>{2, 3, 4, 5, 6});
   CHECK(b.c(0) == (b.x(0, 0) >= 5 ? 1.f : 0.f));
+  buf.sample_old(64, 2, b);  // all but the 2 newest: k = 2, 3, 4 (slots 2, 3, 4)
+  seen.clear();
+  for (int i = 0; i < b.size(); ++i) seen.insert(int(b.x(i, 0)));
+  CHECK(seen == std::set<int>{2, 3, 4});
+  buf.sample_old(64, 4, b);  // only the oldest is left
+  seen.clear();
+  for (int i = 0; i < b.size(); ++i) seen.insert(int(b.x(i, 0)));
+  CHECK(seen == std::set<int>{2});
+  buf.sample_old(64, 5, b);  // nothing left
+  CHECK(b.size() == 0);
+}
+
+TEST_CASE("sample_old before the ring is full: from the first record on") {
+  ReplayBuffer buf(8, 1, 1, 5);
+  for (int k = 0; k < 5; ++k) {
+    const float x = float(k), u = 0, x2 = 0;
+    buf.add(&x, &u, &x2, 0, 0, false, 0, 0);
+  }
+  Batch<float> b;
+  buf.sample_old(64, 2, b);
+  std::set<int> seen;
+  for (int i = 0; i < b.size(); ++i) seen.insert(int(b.x(i, 0)));
+  CHECK(seen == std::set<int>{0, 1, 2});
 }
 
 #include "rl/buffer/episode_replay.hpp"
