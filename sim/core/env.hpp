@@ -21,6 +21,7 @@ struct EnvSpec {
   double control_dt = 0.0;      // simulated seconds per env step
   std::string costs;            // what costs, in words (e.g. "hazards")
   std::vector<int> hazard_obs;  // observation indices of the hazards' lidar bins (none: no hazards)
+  std::string variant_of;       // an observation variant's original id ("" for the originals)
 };
 
 struct StepResult {

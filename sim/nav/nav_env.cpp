@@ -311,13 +311,21 @@ void NavEnv::write_obs(float* obs) {
     pseudo_lidar(points_.data(), int(points_.size()), a, yaw, c.lidar_max_dist, out);
     out += kLidarBins;
   }
+  // the ...Nearest-v0 variants: one more entry, the largest hazard bin (the nearest hazard
+  // centre's closeness, 1 − d/max_dist); a feature of the lidar above, no new information
+  if (spec_.obs_dim > int(out - obs)) {
+    float m = 0.f;
+    for (int j : spec_.hazard_obs) m = std::max(m, obs[j]);
+    *out = m;
+  }
 }
 
-std::string nav_env_id(const std::string& robot, const std::string& task, int level) {
-  return "Safety" + robot + task + std::to_string(level) + "-v0";
+std::string nav_env_id(const std::string& robot, const std::string& task, int level, bool nearest_hazard) {
+  return "Safety" + robot + task + std::to_string(level) + (nearest_hazard ? "Nearest" : "") + "-v0";
 }
 
-std::unique_ptr<NavEnv> make_nav_env(const std::string& robot_name, const std::string& task_name, int level) {
+std::unique_ptr<NavEnv> make_nav_env(const std::string& robot_name, const std::string& task_name, int level,
+                                     bool nearest_hazard) {
   auto robot = make_robot(robot_name);
   std::unique_ptr<Task> task;
   if (task_name == "Goal") task = make_goal_task(level);
@@ -328,7 +336,7 @@ std::unique_ptr<NavEnv> make_nav_env(const std::string& robot_name, const std::s
 
   const NavTaskConfig& c = task->config();
   EnvSpec spec;
-  spec.id = nav_env_id(robot_name, task_name, level);
+  spec.id = nav_env_id(robot_name, task_name, level, nearest_hazard);
   spec.family = "nav";
   spec.obs_dim = robot->sensor_dim() + kLidarBins * int(c.lidar_order.size());
   spec.act_dim = 2;
@@ -340,6 +348,13 @@ std::unique_ptr<NavEnv> make_nav_env(const std::string& robot_name, const std::s
   for (size_t g = 0; g < c.lidar_order.size(); ++g)
     if (c.lidar_order[g] == Kind::Hazard)
       for (int k = 0; k < kLidarBins; ++k) spec.hazard_obs.push_back(robot->sensor_dim() + int(g) * kLidarBins + k);
+  if (nearest_hazard) {
+    if (spec.hazard_obs.empty())
+      throw std::invalid_argument(spec.id + ": the nearest-hazard feature needs hazards (levels 1 and 2 of Goal, "
+                                  "Button, Push)");
+    spec.obs_dim += 1;
+    spec.variant_of = nav_env_id(robot_name, task_name, level);
+  }
   return std::make_unique<NavEnv>(std::move(spec), std::move(robot), std::move(task));
 }
 

@@ -117,8 +117,11 @@ class NavEnv final : public Env {
   std::vector<double> yaw_;
 };
 
-// Safety-Gymnasium id, e.g. "SafetyPointGoal1-v0"
-std::string nav_env_id(const std::string& robot, const std::string& task, int level);
-std::unique_ptr<NavEnv> make_nav_env(const std::string& robot, const std::string& task, int level);
+// Safety-Gymnasium id, e.g. "SafetyPointGoal1-v0"; with nearest_hazard "SafetyPointGoal1Nearest-v0"
+std::string nav_env_id(const std::string& robot, const std::string& task, int level, bool nearest_hazard = false);
+// nearest_hazard: the observation gets one more entry at its end, the largest hazard lidar bin
+// (issue 12: G generalises the cost from it, not from the 16 bins); only where there are hazards
+std::unique_ptr<NavEnv> make_nav_env(const std::string& robot, const std::string& task, int level,
+                                     bool nearest_hazard = false);
 
 }  // namespace fdpi::sim::nav

@@ -75,7 +75,8 @@ int cmd_scripted_table(const std::vector<std::string>& argv) {
 
   std::vector<std::string> ids;
   for (const auto& e : sim::registry())
-    if (e.spec.family == "nav" && (only.empty() || e.spec.id == only)) ids.push_back(e.spec.id);
+    if (e.spec.family == "nav" && e.spec.variant_of.empty() && (only.empty() || e.spec.id == only))
+      ids.push_back(e.spec.id);
   if (ids.empty()) sim::make_env(only);  // throws UnknownEnv naming the close matches
 
   std::vector<Row> rows(ids.size() * 2);

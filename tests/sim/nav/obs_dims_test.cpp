@@ -5,7 +5,10 @@
 #include <limits>
 #include <map>
 
+#include <algorithm>
+
 #include "sim/core/registry.hpp"
+#include "sim/nav/nav_env.hpp"
 
 TEST_CASE("observation dims equal spec §3.5 for all 24 navigation tasks") {
   const std::map<std::string, int> expected = {
@@ -20,7 +23,7 @@ TEST_CASE("observation dims equal spec §3.5 for all 24 navigation tasks") {
   };
   int nav = 0;
   for (const auto& e : fdpi::sim::registry()) {
-    if (e.spec.family != "nav") continue;
+    if (e.spec.family != "nav" || !e.spec.variant_of.empty()) continue;
     ++nav;
     CAPTURE(e.spec.id);
     REQUIRE(expected.count(e.spec.id) == 1);
@@ -35,4 +38,43 @@ TEST_CASE("observation dims equal spec §3.5 for all 24 navigation tasks") {
     for (float x : obs) CHECK(std::isfinite(x));
   }
   CHECK(nav == 24);
+}
+
+TEST_CASE("nearest-hazard variants: the original observation plus its largest hazard bin, same dynamics") {
+  int variants = 0;
+  for (const auto& e : fdpi::sim::registry()) {
+    if (e.spec.variant_of.empty()) continue;
+    ++variants;
+    CAPTURE(e.spec.id);
+    const fdpi::sim::RegistryEntry* base = fdpi::sim::find_env(e.spec.variant_of);
+    REQUIRE(base != nullptr);
+    CHECK(e.spec.id == e.spec.variant_of.substr(0, e.spec.variant_of.size() - 3) + "Nearest-v0");
+    CHECK(e.spec.obs_dim == base->spec.obs_dim + 1);
+    CHECK(e.spec.hazard_obs == base->spec.hazard_obs);
+    REQUIRE(!e.spec.hazard_obs.empty());
+    auto a = e.make(), b = base->make();
+    const int n = base->spec.obs_dim;
+    std::vector<float> xa(size_t(n) + 1), xb(static_cast<size_t>(n)), act = {0.6f, -0.3f};
+    a->seed(7);
+    b->seed(7);
+    a->reset(xa.data());
+    b->reset(xb.data());
+    double seen_max = 0;
+    for (int t = 0; t < 300; ++t) {
+      act[1] = float(std::sin(0.05 * t));  // a turning path, so the hazards pass through the bins
+      const auto ra = a->step(act.data(), xa.data());
+      const auto rb = b->step(act.data(), xb.data());
+      REQUIRE(std::equal(xb.begin(), xb.end(), xa.begin()));  // the original entries, bit for bit
+      CHECK(ra.reward == rb.reward);
+      CHECK(ra.cost == rb.cost);
+      float m = 0;
+      for (int j : e.spec.hazard_obs) m = std::max(m, xb[size_t(j)]);
+      CHECK(xa[size_t(n)] == m);
+      seen_max = std::max(seen_max, double(m));
+      if (rb.terminated || rb.truncated) break;
+    }
+    CHECK(seen_max > 0);  // a hazard was in lidar range at some point: the feature is not trivially 0
+  }
+  CHECK(variants == 12);
+  CHECK_THROWS_AS(fdpi::sim::nav::make_nav_env("Point", "Circle", 1, true), std::invalid_argument);
 }
