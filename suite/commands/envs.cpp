@@ -25,10 +25,10 @@ int cmd_envs(const std::vector<std::string>& argv) {
       const sim::EnvSpec& s = reg[i].spec;
       std::printf(
           "  {\"id\": \"%s\", \"family\": \"%s\", \"obs_dim\": %d, \"act_dim\": %d, \"act_low\": %g, "
-          "\"act_high\": %g, \"max_steps\": %d, \"control_dt\": %g, \"costs\": \"%s\"}%s\n",
+          "\"act_high\": %g, \"max_steps\": %d, \"control_dt\": %g, \"costs\": \"%s\", \"variant_of\": \"%s\"}%s\n",
           json_escape(s.id).c_str(), s.family.c_str(), s.obs_dim, s.act_dim, double(s.act_low[0]),
           double(s.act_high[0]), s.max_steps, s.control_dt, json_escape(s.costs).c_str(),
-          i + 1 < reg.size() ? "," : "");
+          json_escape(s.variant_of).c_str(), i + 1 < reg.size() ? "," : "");
     }
     std::printf("]\n");
     return 0;
