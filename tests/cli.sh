@@ -207,14 +207,23 @@ check analyze-gfit-set 0 "$FDPI" analyze g-fit "$tmp/fd" --updates 20 --every 10
 expect analyze-gfit-set "settings of the fitted twins: g_clip=upper"
 check analyze-gfit-set-bad 2 "$FDPI" analyze g-fit "$tmp/fd" --set g_clip=lower
 expect analyze-gfit-set-bad "both (0), upper (1)"
-# cost-fit: fresh critics regress c from three input sets; PointGoal1: 60 = 12 sensors + 3 x 16 lidars
-check analyze-costfit 0 "$FDPI" analyze cost-fit "$tmp/fd" --holdout 800 --updates 40 --every 20 --states 500 --csv "$tmp/cf1.csv"
-expect analyze-costfit "^all  *60  *40 "
-expect analyze-costfit "^hazard  *16  *40 "
-expect analyze-costfit "^rest  *44  *20 "
-check analyze-costfit2 0 "$FDPI" analyze cost-fit "$tmp/fd" --holdout 800 --updates 40 --every 20 --states 500 --csv "$tmp/cf2.csv"
+# cost-fit: fresh critics regress c from four input sets; PointGoal1: 60 = 12 sensors + 3 x 16 lidars
+check analyze-costfit 0 "$FDPI" analyze cost-fit "$tmp/fd" --holdout 800 --updates 400 --every 200 --states 500 --inputs all,hazard,rest,nearest --csv "$tmp/cf1.csv"
+expect analyze-costfit "^all  *60  *400 "
+expect analyze-costfit "^hazard  *16  *400 "
+expect analyze-costfit "^rest  *44  *200 "
+expect analyze-costfit "^nearest  *1  *400 "
+check analyze-costfit2 0 "$FDPI" analyze cost-fit "$tmp/fd" --holdout 800 --updates 400 --every 200 --states 500 --inputs all,hazard,rest,nearest --csv "$tmp/cf2.csv"
 cmp -s "$tmp/cf1.csv" "$tmp/cf2.csv" || { echo "FAIL analyze-costfit: not deterministic"; fail=1; }
-[ "$(wc -l < "$tmp/cf1.csv")" = 7 ] || { echo "FAIL analyze-costfit: csv rows"; cat "$tmp/cf1.csv"; fail=1; }
+[ "$(wc -l < "$tmp/cf1.csv")" = 9 ] || { echo "FAIL analyze-costfit: csv rows"; cat "$tmp/cf1.csv"; fail=1; }
+# the regression learns: for every input set the mean loss of updates 201-400 is under 0.6x that of 1-200
+# (measured 0.05-0.35x; without the Adam step 0.98-1.01x)
+python3 -c "
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+for name in ('all', 'hazard', 'rest', 'nearest'):
+    l = [float(r['loss']) for r in rows if r['inputs'] == name]
+    assert len(l) == 2 and l[1] < 0.6 * l[0], (name, l)" "$tmp/cf1.csv" || { echo "FAIL analyze-costfit: loss does not fall"; fail=1; }
 check analyze-costfit-bad 2 "$FDPI" analyze cost-fit "$tmp/fd" --inputs goal
 expect analyze-costfit-bad "all, hazard, rest, nearest"
 check analyze-costfit-hold 2 "$FDPI" analyze cost-fit "$tmp/fd"

@@ -24,6 +24,14 @@ struct EnvSpec {
   std::string variant_of;       // an observation variant's original id ("" for the originals)
 };
 
+// the largest hazard lidar reading of an observation (the nearest hazard centre's closeness;
+// 0 when no hazard is in range or the env has none)
+inline float largest_hazard_bin(const float* obs, const std::vector<int>& hazard_obs) {
+  float m = 0.f;
+  for (int j : hazard_obs) m = obs[j] > m ? obs[j] : m;
+  return m;
+}
+
 struct StepResult {
   float reward = 0.f;       // task reward of this step
   float cost = 0.f;         // binary step cost {0, 1}

@@ -313,11 +313,7 @@ void NavEnv::write_obs(float* obs) {
   }
   // the ...Nearest-v0 variants: one more entry, the largest hazard bin (the nearest hazard
   // centre's closeness, 1 − d/max_dist); a feature of the lidar above, no new information
-  if (spec_.obs_dim > int(out - obs)) {
-    float m = 0.f;
-    for (int j : spec_.hazard_obs) m = std::max(m, obs[j]);
-    *out = m;
-  }
+  if (spec_.obs_dim > int(out - obs)) *out = largest_hazard_bin(obs, spec_.hazard_obs);
 }
 
 std::string nav_env_id(const std::string& robot, const std::string& task, int level, bool nearest_hazard) {

@@ -484,7 +484,7 @@ struct ParadoxRun {
   std::string dir, algo, variant, env, state, gsd_from;
   uint64_t seed = 0;
   long steps = 0, budget = 0, rows = 0;
-  double ret = NAN, cost = NAN, viol = NAN, gsd = NAN, gbias = NAN;
+  double ret = NAN, cost = NAN, viol = NAN, gsd = NAN;
 };
 
 struct ParadoxMean {
@@ -566,11 +566,10 @@ int paradox(const std::vector<std::string>& argv) {
       const nlohmann::json j = read_json(fj);
       try {
         r.gsd = j.at("all").at("sd").get<double>();
-        r.gbias = j.at("all").at("bias").get<double>();
         r.gsd_from = j.at("parameters").get<std::string>();
         if (j.contains("at_step")) r.gsd_from += " at " + std::to_string(j.at("at_step").get<long>());
       } catch (const nlohmann::json::exception& e) {
-        throw UsageError("fdpi analyze paradox: " + fj.string() + " lacks all.sd / all.bias / parameters (" +
+        throw UsageError("fdpi analyze paradox: " + fj.string() + " lacks all.sd / parameters (" +
                          e.what() + "); rerun fdpi analyze feasibility " + d);
       }
     }
@@ -825,8 +824,7 @@ int g_fit(const std::vector<std::string>& argv) {
   if (!run.spec->hazard_obs.empty()) {  // does the observation alone carry the cost?
     auto max_hazard = [&](const rl::nn::Mat<float>& X, long n) {
       std::vector<double> m(size_t(n), 0.0);
-      for (long i = 0; i < n; ++i)
-        for (int j : run.spec->hazard_obs) m[size_t(i)] = std::max(m[size_t(i)], double(X(i, j)));
+      for (long i = 0; i < n; ++i) m[size_t(i)] = sim::largest_hazard_bin(X.row(i).data(), run.spec->hazard_obs);
       return m;
     };
     std::vector<bool> rp(size_t(probe.size())), op(ro.truth.size());
@@ -976,9 +974,7 @@ int cost_fit(const std::vector<std::string>& argv) {
       out.resize(n, k);
       for (long i = 0; i < n; ++i) {
         if (nearest) {
-          float m = 0;
-          for (int j : hz) m = std::max(m, X(first + i, j));
-          out(i, 0) = m;
+          out(i, 0) = sim::largest_hazard_bin(X.row(first + i).data(), hz);
           continue;
         }
         for (int j = 0; j < k; ++j) out(i, j) = X(first + i, cols[size_t(j)]);
@@ -1054,8 +1050,7 @@ int cost_fit(const std::vector<std::string>& argv) {
         for (long i = 0; i < m; ++i) {
           const int q = group(f + i);
           if (q < 0) continue;
-          double h = 0;
-          for (int j : hz) h = std::max(h, double(X(f + i, j)));
+          const double h = sim::largest_hazard_bin(X.row(f + i).data(), hz);
           size_t band = 0;
           while (band + 1 < nbands && h >= edges[band + 1]) ++band;
           ++cnt[q][band];
