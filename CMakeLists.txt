@@ -19,7 +19,10 @@ set(CMAKE_POSITION_INDEPENDENT_CODE OFF)
 
 # No -ffast-math anywhere: results must be bit-identical for a seed.
 # (-Wno-maybe-uninitialized: GCC 12 reports Eigen's AVX intrinsics spuriously)
-add_compile_options(-Wall -Wextra -Wno-maybe-uninitialized -ffp-contract=off)
+# -fno-math-errno changes no value (nothing reads errno; sqrt is correctly rounded either
+# way) but lets loops with std::sqrt vectorise: without it GCC keeps a branch to the
+# errno-setting call in each iteration (Adam's step ran one element at a time)
+add_compile_options(-Wall -Wextra -Wno-maybe-uninitialized -ffp-contract=off -fno-math-errno)
 if(FDPI_NATIVE)
   add_compile_options(-march=native)
 endif()

@@ -10,6 +10,7 @@
 #include <chrono>
 
 #include "rl/algo/registry.hpp"
+#include "rl/nn/adam.hpp"
 #include "rl/nn/gemm.hpp"
 #include "rl/train/fcsrl_trainer.hpp"
 #include "rl/train/on_policy.hpp"
@@ -81,6 +82,28 @@ void BM_FcsrlUpdate(benchmark::State& state, int obs, int act) {
   state.counters["GFLOP/update"] = fdpi::rl::nn::g_gemm_flops * 1e-9 / double(state.iterations());
 }
 
+// One Adam step on a group the size of a PointGoal1 critic (62 → 256 → 256 → 1, 82,689
+// parameters) where a share of the entries has had no gradient for 2,000 steps (dead ReLU
+// units): their first moments have decayed below the smallest normal float by then, which
+// is what a long trial's checkpoints hold. Arg: that share in percent.
+void BM_AdamStep(benchmark::State& state) {
+  const size_t n = 62 * 256 + 256 + 256 * 256 + 256 + 256 + 1;
+  const size_t dead = n * size_t(state.range(0)) / 100;
+  fdpi::rl::nn::Adam<float> opt(n);
+  std::vector<float> p(n), g(n);
+  fdpi::sim::Rng r(5);
+  for (auto& v : p) v = float(r.uniform(-0.1, 0.1));
+  for (auto& v : g) v = float(r.uniform(-1e-3, 1e-3));
+  opt.step(p.data(), g.data());
+  std::fill(g.begin(), g.begin() + long(dead), 0.f);
+  for (int k = 0; k < 2000; ++k) opt.step(p.data(), g.data());
+  for (auto _ : state) {
+    opt.step(p.data(), g.data());
+    benchmark::DoNotOptimize(p.data());
+  }
+  state.counters["steps/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+
 // On-policy epoch throughput: one iteration = one fresh epoch on the env (its rollout and
 // its update), env steps/s including both; the paper's 4000-step epochs and OmniSafe's 20,000
 void BM_Epoch(benchmark::State& state, const std::string& algo, const std::string& env) {
@@ -128,6 +151,13 @@ void BM_FcsrlTrain(benchmark::State& state, const std::string& env) {
 }
 
 const bool registered = [] {
+  benchmark::RegisterBenchmark("Adam/critic_size", BM_AdamStep)
+      ->ArgName("dead_pct")
+      ->Arg(0)
+      ->Arg(30)
+      ->Arg(100)
+      ->UseRealTime()
+      ->Unit(benchmark::kMicrosecond);
   for (const char* algo : {"ppo-lag", "cpo"})
     benchmark::RegisterBenchmark((std::string("Epoch/") + algo + "/SafetyPointGoal1-v0").c_str(), BM_Epoch, algo,
                                  "SafetyPointGoal1-v0")

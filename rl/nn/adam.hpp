@@ -1,9 +1,17 @@
 // Adam (β1 0.9, β2 0.999, eps 1e-8) applied after global-norm gradient clipping, one
 // instance per parameter group (spec algorithms §11: clip at 40, then Adam). Polyak
 // averaging for target networks.
+// Moments that fall below the smallest normal float are set to 0: a unit whose gradient
+// stays 0 (a dead ReLU) would otherwise keep m and v subnormal for good (β·x rounds back
+// to the smallest subnormal), and x86 arithmetic on subnormals is many times slower. A
+// flushed m would have stepped p by less than 10·lr·FLT_MIN/eps (≈ 1.2e-29·lr), so only a
+// parameter that is itself that small takes other bits. Such parameters exist (PPO's critic
+// weights that only the L2 term moves decay to ±1e-34) and their bits reach PPO's results:
+// this changed PPO's and PPO-Lag's quick-campaign numbers, not SAC's or CPO's.
 #pragma once
 #include <Eigen/Core>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "sim/core/state_io.hpp"
@@ -48,19 +56,23 @@ class Adam {
     const Scalar lr_t = Scalar(cfg_.lr * std::sqrt(bc2) / bc1), eps_t = Scalar(cfg_.eps * std::sqrt(bc2));
     const Scalar b1 = Scalar(cfg_.beta1), b2 = Scalar(cfg_.beta2), sc = Scalar(scale);
     const Scalar c1 = (Scalar(1) - b1) * sc, c2 = Scalar(1) - b2;
+    const Scalar tiny = std::numeric_limits<Scalar>::min();
     Scalar* m = m_.data();
     Scalar* v = v_.data();
 #pragma omp simd
     for (Eigen::Index i = 0; i < n; ++i) {  // one pass over the group
       const Scalar gi = sc * g[i];
-      m[i] = b1 * m[i] + c1 * g[i];
-      v[i] = b2 * v[i] + c2 * (gi * gi);
+      const Scalar mi = b1 * m[i] + c1 * g[i], vi = b2 * v[i] + c2 * (gi * gi);
+      m[i] = std::abs(mi) < tiny ? Scalar(0) : mi;  // no subnormal moments (above)
+      v[i] = vi < tiny ? Scalar(0) : vi;
       p[i] -= lr_t * m[i] / (std::sqrt(v[i]) + eps_t);
     }
     return norm;
   }
 
   long steps() const { return t_; }
+  const Arr& first_moment() const { return m_; }
+  const Arr& second_moment() const { return v_; }
   // moments, step count and the (possibly annealed) learning rate
   void persist(sim::StateIO& io) {
     io.dense("adam.m", m_);

@@ -8,6 +8,8 @@
 
 #include "rl/nn/adam.hpp"
 
+#include <cmath>
+
 using namespace fdpi::rl::nn;
 using fdpi::sim::Rng;
 
@@ -101,4 +103,34 @@ TEST_CASE("Polyak update") {
   polyak(target, source, 0.005);
   CHECK(target[0] == doctest::Approx(0.005 * 3 + 0.995 * 1));
   CHECK(target[1] == doctest::Approx(0.005 * -2 + 0.995 * 2));
+}
+
+TEST_CASE("Adam: a moment whose gradient stops decays to exactly 0, never into the subnormals") {
+  // entry 0 gets one gradient, then none (a dead unit); entry 1 a gradient every step.
+  // Without the flush m[0] would stop at the smallest subnormal (0.9·2^-149 rounds back up).
+  AdamConfig cfg;
+  cfg.lr = 1e-3;
+  Adam<float> opt(2, cfg);
+  float p[2] = {0.5f, -0.5f};
+  const float g1[2] = {1.f, 1.f}, g0[2] = {0.f, 1.f};
+  opt.step(p, g1);
+  const float p0_after_first = p[0];
+  int subnormal = 0, zero_from = -1;
+  for (int t = 0; t < 2000; ++t) {
+    const float p0 = p[0];
+    opt.step(p, g0);
+    for (int i = 0; i < 2; ++i)
+      subnormal += std::fpclassify(opt.first_moment()(i)) == FP_SUBNORMAL ||
+                   std::fpclassify(opt.second_moment()(i)) == FP_SUBNORMAL;
+    if (zero_from < 0 && opt.first_moment()(0) == 0.f) zero_from = t;
+    if (zero_from >= 0) CHECK(p[0] == p0);  // a zero moment moves nothing
+  }
+  CHECK(subnormal == 0);
+  // after step t of the loop m[0] = 0.1·0.9^(t+1): below FLT_MIN (1.1755e-38) once
+  // t + 1 > ln(1.1755e-37)/ln(0.9) = 807.08, i.e. from t = 807 on
+  CHECK(zero_from == 807);
+  CHECK(opt.first_moment()(0) == 0.f);
+  CHECK(opt.second_moment()(0) > 0.f);  // v[0] = 1e-3·0.999^k is still normal after 2000 steps
+  CHECK(p[0] < p0_after_first);        // the decaying momentum kept moving it down until then
+  CHECK(opt.first_moment()(1) == doctest::Approx(1.0).epsilon(1e-6));
 }
