@@ -1,13 +1,16 @@
 // Update throughput per algorithm at the paper's shapes (batch 256, 2×256 ReLU):
 // obs 60 / act 2 (PointGoal1) and obs 17 / act 6 (HalfCheetah), 1 and 2 threads; FCSRL's
 // update at its defaults; on-policy epochs (rollout + update) and FCSRL's training loop
-// in env steps/s.
+// in env steps/s. With FDPI_BENCH_TRIAL=RUN_DIR also the update on that trial's state
+// checkpoint (UpdateOnTrial, below).
 // Counters: updates/s and the achieved GEMM GFLOP/s (FLOPs counted by the networks).
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
 #include <Eigen/Core>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 
 #include "rl/algo/registry.hpp"
 #include "rl/nn/adam.hpp"
@@ -16,6 +19,7 @@
 #include "rl/train/on_policy.hpp"
 #include "sim/core/registry.hpp"
 #include "sim/core/rng.hpp"
+#include "suite/run_folder.hpp"
 
 namespace {
 
@@ -102,6 +106,27 @@ void BM_AdamStep(benchmark::State& state) {
     benchmark::DoNotOptimize(p.data());
   }
   state.counters["steps/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+// The update on a real trial's state: FDPI_BENCH_TRIAL=RUN_DIR names a SAC-FPI / SAC-FDPI
+// (or other off-policy) trial folder with a state checkpoint; its parameters, optimiser
+// moments and replay are loaded and the timed updates draw batches from that replay, with the
+// trial's settings (its thread count too: the algorithm is built with it). Random data, as in Update/ above,
+// hides what a long run's state does to the arithmetic (e.g. subnormal optimiser moments).
+fdpi::suite::LoadedRun* g_trial = nullptr;
+void BM_UpdateOnTrial(benchmark::State& state) {
+  omp_set_num_threads(int(state.range(0)));
+  fdpi::rl::Batch<float> b;
+  fdpi::rl::Metrics m;
+  auto& buf = *static_cast<fdpi::rl::ReplayBuffer*>(g_trial->trainer->replay());
+  const int batch = int(g_trial->info.settings["batch"]);
+  buf.sample(batch, b);
+  g_trial->algo->update(b, m);
+  for (auto _ : state) {
+    buf.sample(batch, b);
+    g_trial->algo->update(b, m);
+  }
+  state.counters["updates/s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 // On-policy epoch throughput: one iteration = one fresh epoch on the env (its rollout and
@@ -199,6 +224,35 @@ const bool registered = [] {
   return true;
 }();
 
+// FDPI_BENCH_TRIAL's benchmark, registered from main: loading a trial needs the env and
+// algorithm registries, which static initialisation (where the others register) may not
+// have built yet
+void register_trial() {
+  if (const char* dir = std::getenv("FDPI_BENCH_TRIAL")) {
+    static fdpi::suite::LoadedRun run;
+    try {
+      fdpi::suite::load_learner(run, dir, "bench_update (FDPI_BENCH_TRIAL)", true, true);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench_update: FDPI_BENCH_TRIAL=%s: %s\n", dir, e.what());
+      std::exit(2);
+    }
+    g_trial = &run;
+    const std::string name = "UpdateOnTrial/" + run.info.algo + "/" + run.info.env + "/at:" + std::to_string(run.at_step);
+    benchmark::RegisterBenchmark(name.c_str(), BM_UpdateOnTrial)
+        ->ArgName("threads")
+        ->Arg(int(run.info.settings["threads"]))
+        ->UseRealTime()
+        ->Unit(benchmark::kMillisecond);
+  }
+}
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  register_trial();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -11,7 +11,10 @@
 #include <fstream>
 #include <map>
 
+#include "rl/algo/registry.hpp"
+#include "rl/train/checkpoint.hpp"
 #include "rl/train/trial_settings.hpp"
+#include "sim/core/registry.hpp"
 #include "suite/args.hpp"
 
 namespace fdpi::suite {
@@ -111,6 +114,44 @@ void load_params(const fs::path& dir, const std::vector<std::pair<std::string, r
                                " values where the settings give " + std::to_string(vec->size()));
     std::memcpy(vec->data(), it->second.data(), vec->size() * sizeof(float));
   }
+}
+
+void load_learner(LoadedRun& r, const fs::path& dir, const std::string& cmd, bool snapshot, bool replay) {
+  r.info = read_run(dir);
+  if (rl::is_on_policy(r.info.algo) || rl::is_fcsrl(r.info.algo))
+    throw UsageError(cmd + ": " + dir.string() + " is a " + r.info.algo + " trial; this needs SAC-FPI or SAC-FDPI");
+  const sim::RegistryEntry* e = sim::find_env(r.info.env);
+  if (!e) sim::make_env(r.info.env);
+  r.spec = &e->spec;
+  Eigen::setNbThreads(1);
+  r.algo = rl::make_algorithm(r.info.algo, r.spec->obs_dim, r.spec->act_dim, r.info.settings, 1);
+  if (!snapshot) {
+    if (!fs::exists(dir / "checkpoint.bin"))
+      throw UsageError(cmd + ": " + dir.string() + " has no final parameters (checkpoint.bin): the trial has not "
+                       "finished; --snapshot analyses its newest state checkpoint instead");
+    load_params(dir, r.algo->parameters());
+    return;
+  }
+  // the trainer's whole state as the resume reads it
+  // (checked before the store exists: its constructor would create the folder)
+  if (!fs::exists(dir / "state" / "checkpoint.bin") && !fs::exists(dir / "state" / "checkpoint.prev.bin"))
+    throw UsageError(cmd + ": " + (dir / "state").string() + " holds no state checkpoint");
+  rl::TrialStore store(dir / "state");
+  std::string note;
+  const auto payload = store.load(note);
+  if (!note.empty()) std::fprintf(stderr, "warning: %s\n", note.c_str());
+  r.trainer = std::make_unique<rl::OffPolicyTrainer>(r.info.env, *r.algo, r.info.settings, r.info.seed);
+  sim::StateIO in(*payload);
+  store.read_position(in);
+  uint64_t csv_bytes = 0;
+  in.val("csv.bytes", csv_bytes);
+  r.trainer->persist(in);
+  if (!in.at_end()) throw sim::StateError("checkpoint has data the code does not read (another version?)");
+  if (replay) store.restore_ring(*r.trainer->replay());
+  r.at_step = r.trainer->steps();
+  if (!replay) r.trainer.reset();
+  std::printf("%s: the state checkpoint at sample %ld of %.0f (not the final policy)\n", dir.c_str(), r.at_step,
+              double(r.info.settings["steps"]));
 }
 
 }  // namespace fdpi::suite

@@ -7,8 +7,11 @@
 #include <utility>
 #include <vector>
 
+#include "rl/algo/algorithm.hpp"
 #include "rl/algo/settings.hpp"
 #include "rl/nn/mlp.hpp"
+#include "rl/train/off_policy.hpp"
+#include "sim/core/env.hpp"
 
 namespace fdpi::suite {
 
@@ -41,5 +44,20 @@ std::string trial_state(const std::filesystem::path& dir, std::string& commit, s
 // its size, or a runtime_error names the first that is not
 void load_params(const std::filesystem::path& dir,
                  const std::vector<std::pair<std::string, rl::nn::ParamVec<float>*>>& params);
+
+// the FPI-family learner of a run folder with its parameters loaded: the final ones
+// (checkpoint.bin of a finished trial), or with `snapshot` those of the trial's newest
+// state checkpoint (state/checkpoint.bin of a running or interrupted trial); `replay` also
+// restores the replay of that checkpoint (the trainer is kept for it). For the analysis
+// commands and bench_update's UpdateOnTrial; `cmd` names the caller in its errors.
+struct LoadedRun {
+  RunInfo info;
+  const sim::EnvSpec* spec = nullptr;
+  std::unique_ptr<rl::OffPolicyAlgorithm<float>> algo;
+  std::unique_ptr<rl::OffPolicyTrainer> trainer;  // with `replay` only
+  long at_step = -1;  // the snapshot's sample count (-1: the final parameters)
+};
+void load_learner(LoadedRun& r, const std::filesystem::path& dir, const std::string& cmd, bool snapshot,
+                  bool replay = false);
 
 }  // namespace fdpi::suite

@@ -136,55 +136,6 @@ int random_walk(const std::vector<std::string>& argv) {
   return 0;
 }
 
-// the FPI-family learner of a run folder with its parameters loaded: the final ones
-// (checkpoint.bin of a finished trial), or with `snapshot` those of the trial's newest
-// state checkpoint (state/checkpoint.bin of a running or interrupted trial); `replay` also
-// restores the replay of that checkpoint (the trainer is kept for it)
-struct LoadedRun {
-  RunInfo info;
-  const sim::EnvSpec* spec = nullptr;
-  std::unique_ptr<rl::OffPolicyAlgorithm<float>> algo;
-  std::unique_ptr<rl::OffPolicyTrainer> trainer;  // with `replay` only
-  long at_step = -1;  // the snapshot's sample count (-1: the final parameters)
-};
-void load_learner(LoadedRun& r, const fs::path& dir, const std::string& cmd, bool snapshot, bool replay = false) {
-  r.info = read_run(dir);
-  if (rl::is_on_policy(r.info.algo) || rl::is_fcsrl(r.info.algo))
-    throw UsageError(cmd + ": " + dir.string() + " is a " + r.info.algo + " trial; this needs SAC-FPI or SAC-FDPI");
-  const sim::RegistryEntry* e = sim::find_env(r.info.env);
-  if (!e) sim::make_env(r.info.env);
-  r.spec = &e->spec;
-  Eigen::setNbThreads(1);
-  r.algo = rl::make_algorithm(r.info.algo, r.spec->obs_dim, r.spec->act_dim, r.info.settings, 1);
-  if (!snapshot) {
-    if (!fs::exists(dir / "checkpoint.bin"))
-      throw UsageError(cmd + ": " + dir.string() + " has no final parameters (checkpoint.bin): the trial has not "
-                       "finished; --snapshot analyses its newest state checkpoint instead");
-    load_params(dir, r.algo->parameters());
-    return;
-  }
-  // the trainer's whole state as the resume reads it
-  // (checked before the store exists: its constructor would create the folder)
-  if (!fs::exists(dir / "state" / "checkpoint.bin") && !fs::exists(dir / "state" / "checkpoint.prev.bin"))
-    throw UsageError(cmd + ": " + (dir / "state").string() + " holds no state checkpoint");
-  rl::TrialStore store(dir / "state");
-  std::string note;
-  const auto payload = store.load(note);
-  if (!note.empty()) std::fprintf(stderr, "warning: %s\n", note.c_str());
-  r.trainer = std::make_unique<rl::OffPolicyTrainer>(r.info.env, *r.algo, r.info.settings, r.info.seed);
-  sim::StateIO in(*payload);
-  store.read_position(in);
-  uint64_t csv_bytes = 0;
-  in.val("csv.bytes", csv_bytes);
-  r.trainer->persist(in);
-  if (!in.at_end()) throw sim::StateError("checkpoint has data the code does not read (another version?)");
-  if (replay) store.restore_ring(*r.trainer->replay());
-  r.at_step = r.trainer->steps();
-  if (!replay) r.trainer.reset();
-  std::printf("%s: the state checkpoint at sample %ld of %.0f (not the final policy)\n", dir.c_str(), r.at_step,
-              double(r.info.settings["steps"]));
-}
-
 // rollouts of a learner's policy on a fresh env, with the true discounted CDF of each state
 // (the last `tail` steps of time-limited episodes left out: their g is unknown)
 struct Rollouts {
