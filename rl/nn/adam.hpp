@@ -5,9 +5,9 @@
 // stays 0 (a dead ReLU) would otherwise keep m and v subnormal for good (β·x rounds back
 // to the smallest subnormal), and x86 arithmetic on subnormals is many times slower. A
 // flushed m would have stepped p by less than 10·lr·FLT_MIN/eps (≈ 1.2e-29·lr), so only a
-// parameter that is itself that small takes other bits. Such parameters exist (PPO's critic
-// weights that only the L2 term moves decay to ±1e-34) and their bits reach PPO's results:
-// this changed PPO's and PPO-Lag's quick-campaign numbers, not SAC's or CPO's.
+// parameter that is itself that small takes other bits. Such parameters exist (PPO has some
+// at ±1e-34, swinging in sign as they decay) and their bits reach PPO's results: this
+// changed PPO's and PPO-Lag's quick-campaign numbers, not SAC's, CPO's or FCSRL's.
 #pragma once
 #include <Eigen/Core>
 #include <cmath>
