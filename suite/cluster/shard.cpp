@@ -14,11 +14,12 @@ namespace fs = std::filesystem;
 namespace {
 
 // env samples per second of one trial on one core at the default network sizes, from the
-// README's benchmark tables (bench_update, bench_env)
+// README's benchmark tables (bench_update, bench_env); SAC-FDPI and SAC-FPI as measured in
+// the 1e6-sample PointGoal1 trials after Adam's fix (one trial per core, 2026-12-15)
 double samples_per_second(const std::string& algo, const std::string& env) {
   const bool loco = env.find("Velocity") != std::string::npos;
-  if (algo == "sac-fdpi" || algo == "sac-fdpi-paper") return 2 * 47.0;  // one update per 2 samples
-  if (algo == "sac-fpi") return 2 * 60.0;
+  if (algo == "sac-fdpi" || algo == "sac-fdpi-paper") return 92.0;  // one update per 2 samples
+  if (algo == "sac-fpi") return 129.0;
   if (algo == "sac" || algo == "dsac-t-pen") return 2 * (loco ? 160.0 : 180.0);
   if (algo == "sac-lag") return 2 * 110.0;
   if (algo == "fcsrl") return 2780.0;
