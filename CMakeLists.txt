@@ -149,6 +149,10 @@ if(FDPI_BENCH)
   target_link_libraries(bench_update PRIVATE fdpi_suite benchmark::benchmark)
   add_executable(bench_checkpoint bench/bench_checkpoint.cpp)
   target_link_libraries(bench_checkpoint PRIVATE fdpi_rl fdpi_sim benchmark::benchmark)
+  if(FDPI_TESTS)
+    add_test(NAME cli.bench_trial COMMAND ${CMAKE_SOURCE_DIR}/tests/bench_trial.sh $<TARGET_FILE:fdpi>
+             $<TARGET_FILE:bench_update>)
+  endif()
 endif()
 
 # ---- calibration tool against the original MuJoCo models (optional) ---------
