@@ -86,7 +86,7 @@ void BM_FcsrlUpdate(benchmark::State& state, int obs, int act) {
   state.counters["GFLOP/update"] = fdpi::rl::nn::g_gemm_flops * 1e-9 / double(state.iterations());
 }
 
-// One Adam step on a group the size of a PointGoal1 critic (62 → 256 → 256 → 1, 82,689
+// One Adam step on a group the size of a PointGoal1 critic (62 → 256 → 256 → 1, 82,177
 // parameters) where a share of the entries has had no gradient for 2,000 steps (dead ReLU
 // units): their first moments have decayed below the smallest normal float by then, which
 // is what a long trial's checkpoints hold. Arg: that share in percent.
