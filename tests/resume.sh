@@ -31,8 +31,8 @@ compare() {  # compare <name> <full dir> <resumed dir>
   fi
 }
 
-family() {  # family <name> <fdpi run arguments...>
-  local name=$1; shift
+family() {  # family <name> <resume-after-SIGTERM option> <fdpi run arguments...>
+  local name=$1 term_opt=$2; shift 2
   local full=$tmp/$name-full part=$tmp/$name-part term=$tmp/$name-term
   local t0 t1 ms
   t0=$(date +%s%N)
@@ -81,18 +81,22 @@ family() {  # family <name> <fdpi run arguments...>
   if [ $rc -ne 143 ]; then echo "FAIL $name: SIGTERM exit code $rc (expected 143)"; fail=1; fi
   grep -q '"interrupted"' "$term/status.json" || { echo "FAIL $name: status after SIGTERM is not interrupted"; fail=1; }
   echo "     $name: SIGTERM -> exit $rc after $(( (te - ts) / 1000000 )) ms"
-  "$F" run --resume "$term" >/dev/null 2>&1 || { echo "FAIL $name: resume after SIGTERM"; fail=1; }
-  compare "$name SIGTERM" "$full" "$term"
+  # the resume may take another thread count (--threads 2): the rows must not change
+  "$F" run --resume "$term" $term_opt >/dev/null 2>&1 || { echo "FAIL $name: resume $term_opt after SIGTERM"; fail=1; }
+  if [ -n "$term_opt" ] && ! tail -1 "$term/resumes.log" | grep -q "threads 2 (config.json: 1)"; then
+    echo "FAIL $name: resumes.log does not record the thread change: $(tail -1 "$term/resumes.log")"; fail=1
+  fi
+  compare "$name SIGTERM${term_opt:+, resumed with $term_opt}" "$full" "$term"
   # resuming a finished trial does nothing; a running one is refused
   "$F" run --resume "$term" | grep -q "already finished" || { echo "FAIL $name: resume of a finished trial"; fail=1; }
 }
 
 CK="--set checkpoint_every=0.001"  # a checkpoint at every safe point
-family sac-fdpi --algo sac-fdpi --env SafetyPointGoal1-v0 --steps 6000 --seed 4 --set warmup=1000 --set eval_every=1000 \
+family sac-fdpi "--threads 2" --algo sac-fdpi --env SafetyPointGoal1-v0 --steps 6000 --seed 4 --set warmup=1000 --set eval_every=1000 \
   --set eval_episodes=1 --set hidden=32 --set batch=64 --set buffer=4000 --set dual_threshold=-1 $CK
-family ppo-lag --algo ppo-lag --env SafetyPointGoal1-v0 --steps 80000 --seed 4 --set steps_per_epoch=1000 \
+family ppo-lag "" --algo ppo-lag --env SafetyPointGoal1-v0 --steps 80000 --seed 4 --set steps_per_epoch=1000 \
   --set hidden=16 --set update_iters=4 $CK
-family fcsrl --algo fcsrl --env SafetyPointCircle1-v0 --steps 16000 --seed 4 --set hidden=32 --set z_dim=16 \
+family fcsrl "--threads 2" --algo fcsrl --env SafetyPointCircle1-v0 --steps 16000 --seed 4 --set hidden=32 --set z_dim=16 \
   --set batch=32 --set buckets=15 --set num_envs=4 --set warmup_episodes=2 --set collect_per_step=8 --set eval_every=1000 \
   --set eval_episodes=1 $CK
 
@@ -103,6 +107,28 @@ sleep 1
 out=$("$F" run --resume "$tmp/busy" 2>&1); rc=$?
 kill -TERM $pid; wait $pid 2>/dev/null
 if [ $rc -ne 2 ] || ! echo "$out" | grep -q "still running"; then echo "FAIL busy: resume of a running trial gave $rc: $out"; fail=1; fi
+
+# --threads: only with --resume, an integer >= 1, only for an algorithm with a threads setting;
+# each refusal exits 2 and leaves the trial's files as they were
+refuse() {  # refuse <what> <expected message part> <fdpi run arguments...>
+  local what=$1 msg=$2; shift 2
+  local before after out rc
+  before=$(cat "$tmp"/ppo-lag-term/resumes.log "$tmp"/ppo-lag-term/status.json "$tmp"/sac-fdpi-term/resumes.log | md5sum)
+  out=$("$F" run "$@" 2>&1); rc=$?
+  after=$(cat "$tmp"/ppo-lag-term/resumes.log "$tmp"/ppo-lag-term/status.json "$tmp"/sac-fdpi-term/resumes.log | md5sum)
+  if [ $rc -ne 2 ] || ! echo "$out" | grep -q -- "$msg" || [ "$before" != "$after" ]; then
+    echo "FAIL $what: exit $rc, files changed: $([ "$before" != "$after" ] && echo yes || echo no), said: $out"; fail=1
+  else
+    echo "ok   $what refused: $out"
+  fi
+}
+# (the sac-fdpi trial is finished, so only its argument check can refuse it before "already finished")
+refuse "--threads 0" "must be an integer in \[1, 256\]" --resume "$tmp/sac-fdpi-term" --threads 0
+refuse "--threads x" "must be an integer in \[1, 256\]" --resume "$tmp/sac-fdpi-term" --threads x
+refuse "--threads on ppo-lag" "has no threads setting" --resume "$tmp/ppo-lag-term" --threads 2
+refuse "--threads without --resume" "goes with --resume only" --algo sac --env Pendulum-v1 --threads 2 \
+  --out "$tmp/no-such-run"
+[ -e "$tmp/no-such-run" ] && { echo "FAIL --threads without --resume created $tmp/no-such-run"; fail=1; }
 
 [ $fail -eq 0 ] && echo "resume: all checks passed"
 exit $fail

@@ -384,7 +384,9 @@ void validate(const std::string& algo, const std::string& env_id, const Settings
   }
 }
 
-int cmd_resume(const std::string& out) {
+// threads > 0 replaces the trial's threads setting for this process only: the rows are
+// bit-identical for any thread count, so a trial may move to a machine (or a core) with more
+int cmd_resume(const std::string& out, int threads) {
   const fs::path dir(out);
   if (!fs::exists(dir / "config.json"))
     throw UsageError("fdpi run --resume: " + out + " holds no trial (no config.json)");
@@ -400,6 +402,13 @@ int cmd_resume(const std::string& out) {
     for (const auto& [k, v] : cfg.at("settings").items()) s.set_value(k, v.get<double>(), algo);
   } catch (const std::exception& e) {
     throw UsageError("fdpi run --resume: " + (dir / "config.json").string() + " cannot be read back: " + e.what());
+  }
+  const int recorded = s.has("threads") ? s.integer("threads") : 1;
+  if (threads > 0) {
+    if (!s.has("threads"))
+      throw UsageError("fdpi run --resume --threads: " + algo + " has no threads setting (it always runs on one); "
+                       "resume it without --threads");
+    s.set_value("threads", double(threads), algo);
   }
   if (!sim::find_env(env_id)) sim::make_env(env_id);
   if (fs::exists(dir / "status.json")) {
@@ -430,7 +439,11 @@ int cmd_resume(const std::string& out) {
   {
     std::ofstream f(dir / "resumes.log", std::ios::app);
     f << utc_now() << " host " << host_name() << " pid " << getpid() << " commit " << commit()
-      << (first != commit() ? " (differs from the first, " + first + ")" : std::string()) << "\n";
+      << (first != commit() ? " (differs from the first, " + first + ")" : std::string())
+      << (threads > 0 && threads != recorded
+              ? " threads " + std::to_string(threads) + " (config.json: " + std::to_string(recorded) + ")"
+              : std::string())
+      << "\n";
   }
   const int rc = run_trial(algo, env_id, s, seed, dir, out, true, st);
   ::close(lock);
@@ -497,12 +510,15 @@ int cmd_run(const std::vector<std::string>& argv) {
       rest.push_back(argv[i]);
     }
   }
-  const Args args(rest, {"algo", "env", "steps", "seed", "out", "resume"}, {}, "fdpi run");
+  const Args args(rest, {"algo", "env", "steps", "seed", "out", "resume", "threads"}, {}, "fdpi run");
   if (args.has("resume")) {
     if (args.has("algo") || args.has("env") || args.has("steps") || args.has("seed") || args.has("out") || !sets.empty())
-      throw UsageError("fdpi run --resume DIR takes no other option (the trial's config.json has them)");
-    return cmd_resume(args.str("resume", ""));
+      throw UsageError("fdpi run --resume DIR takes no other option but --threads N (the trial's config.json has "
+                       "the rest)");
+    return cmd_resume(args.str("resume", ""), args.has("threads") ? int(args.integer("threads", 1, 1, 256)) : 0);
   }
+  if (args.has("threads"))
+    throw UsageError("fdpi run: --threads goes with --resume only; a new trial takes --set threads=N");
   const std::string algo = args.required("algo"), env_id = args.required("env");
   Settings s;
   try {
