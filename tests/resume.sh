@@ -108,6 +108,21 @@ out=$("$F" run --resume "$tmp/busy" 2>&1); rc=$?
 kill -TERM $pid; wait $pid 2>/dev/null
 if [ $rc -ne 2 ] || ! echo "$out" | grep -q "still running"; then echo "FAIL busy: resume of a running trial gave $rc: $out"; fail=1; fi
 
+# a trial resumed on another numeric platform (another CPU kind: other kernels, other rounding)
+# says so on stderr and in resumes.log, as for another commit
+sed -i 's/"platform": "[^"]*"/"platform": "gcc-0.0.0 other-cpu"/' "$tmp/busy/config.json"
+"$F" run --resume "$tmp/busy" >"$tmp/busy-resume.log" 2>&1 &
+pid=$!
+sleep 1
+kill -TERM $pid; wait $pid 2>/dev/null
+if ! grep -q "started on the numeric platform 'gcc-0.0.0 other-cpu' and is resumed on" "$tmp/busy-resume.log"; then
+  echo "FAIL platform: no warning on resume: $(cat "$tmp/busy-resume.log")"; fail=1
+elif ! tail -1 "$tmp/busy/resumes.log" | grep -q "(differs from the first, 'gcc-0.0.0 other-cpu')"; then
+  echo "FAIL platform: resumes.log does not record it: $(tail -1 "$tmp/busy/resumes.log")"; fail=1
+else
+  echo "ok   resume on another numeric platform: warned and recorded"
+fi
+
 # --threads: only with --resume, an integer >= 1, only for an algorithm with a threads setting;
 # each refusal exits 2 and leaves the trial's files as they were
 refuse() {  # refuse <what> <expected message part> <fdpi run arguments...>

@@ -436,6 +436,14 @@ int cmd_resume(const std::string& out, int threads) {
   if (first != commit())
     std::fprintf(stderr, "warning: %s was started by commit %s and is resumed by commit %s: the rows from here on "
                  "are not bit-identical to an uninterrupted run of the first binary\n", out.c_str(), first.c_str(), commit());
+  // the same commit built for another CPU (or libxsmm's kernels for another one) rounds
+  // differently: a trial moved to another machine kind says so as loudly as a new commit
+  const std::string first_platform = cfg.value("platform", std::string("unknown (recorded since 5fd319a)"));
+  const bool platform_differs = first_platform != numeric_platform();
+  if (platform_differs)
+    std::fprintf(stderr, "warning: %s was started on the numeric platform '%s' and is resumed on '%s': the rows from "
+                 "here on are not bit-identical to an uninterrupted run on the first\n", out.c_str(),
+                 first_platform.c_str(), numeric_platform().c_str());
   {
     std::ofstream f(dir / "resumes.log", std::ios::app);
     f << utc_now() << " host " << host_name() << " pid " << getpid() << " commit " << commit()
@@ -443,6 +451,8 @@ int cmd_resume(const std::string& out, int threads) {
       << (threads > 0 && threads != recorded
               ? " threads " + std::to_string(threads) + " (config.json: " + std::to_string(recorded) + ")"
               : std::string())
+      << (platform_differs ? " platform '" + numeric_platform() + "' (differs from the first, '" + first_platform + "')"
+                           : std::string())
       << "\n";
   }
   const int rc = run_trial(algo, env_id, s, seed, dir, out, true, st);
