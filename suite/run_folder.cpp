@@ -147,7 +147,11 @@ void load_learner(LoadedRun& r, const fs::path& dir, const std::string& cmd, boo
   in.val("csv.bytes", csv_bytes);
   r.trainer->persist(in);
   if (!in.at_end()) throw sim::StateError("checkpoint has data the code does not read (another version?)");
-  if (replay) store.restore_ring(*r.trainer->replay());
+  if (replay) {
+    // read-only: a missing replay log is rebuilt in memory, the folder is left as it is
+    store.restore_ring(*r.trainer->replay(), r.trainer->resimulator(), false);
+    if (!store.restore_note().empty()) std::printf("%s\n", store.restore_note().c_str());
+  }
   r.at_step = r.trainer->steps();
   if (!replay) r.trainer.reset();
   std::printf("%s: the state checkpoint at sample %ld of %.0f (not the final policy)\n", dir.c_str(), r.at_step,

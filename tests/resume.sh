@@ -100,6 +100,26 @@ family fcsrl "--threads 2" --algo fcsrl --env SafetyPointCircle1-v0 --steps 1600
   --set batch=32 --set buckets=15 --set num_envs=4 --set warmup_episodes=2 --set collect_per_step=8 --set eval_every=1000 \
   --set eval_episodes=1 $CK
 
+# a trial moved without its replay log (state/ holds only the checkpoints and replay.actions):
+# the resume rebuilds the replay by re-simulating the envs, and the rows do not change
+SF="--algo sac-fdpi --env SafetyPointGoal1-v0 --steps 6000 --seed 4 --set warmup=1000 --set eval_every=1000 \
+  --set eval_episodes=1 --set hidden=32 --set batch=64 --set buffer=4000 --set dual_threshold=-1 $CK"
+"$F" run $SF --out "$tmp/moved" >/dev/null 2>&1 &
+pid=$!
+for _ in $(seq 600); do [ "$( { wc -l < "$tmp/moved/progress.csv"; } 2>/dev/null || echo 0)" -ge 4 ] && break; sleep 0.1; done
+kill -TERM $pid; wait $pid 2>/dev/null
+ls "$tmp/moved/state/"replay.*.log >/dev/null 2>&1 || { echo "FAIL moved: no replay log to drop"; fail=1; }
+rm -f "$tmp/moved/state/"replay.*.log
+if ! "$F" run --resume "$tmp/moved" >"$tmp/moved-resume.log" 2>&1; then
+  echo "FAIL moved: resume without the replay log: $(cat "$tmp/moved-resume.log")"; fail=1
+elif ! grep -q "rebuilt by re-simulating the envs" "$tmp/moved-resume.log" ||
+     ! grep -q "^  replay: .*rebuilt by re-simulating" "$tmp/moved/resumes.log"; then
+  echo "FAIL moved: the rebuild is not reported: $(cat "$tmp/moved-resume.log")"; fail=1
+else
+  echo "     moved: $(grep -o "the replay's [0-9]* writes were rebuilt" "$tmp/moved-resume.log")"
+  compare "sac-fdpi moved without its replay log" "$tmp/sac-fdpi-full" "$tmp/moved"
+fi
+
 # a second process on a running trial is refused
 "$F" run --algo sac --env Pendulum-v1 --steps 200000 --out "$tmp/busy" >/dev/null 2>&1 &
 pid=$!

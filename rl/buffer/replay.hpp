@@ -94,6 +94,15 @@ class ReplayBuffer final : public RecordRing {
     r.get(&dual_[i], 1);
     old_cost_[i] = c_[i] > 0 ? 1 : 0;
   }
+  // compact form: u, L_p, L_d and the dual flag (x, x', r, c and terminated come from the envs)
+  size_t compact_bytes() const override { return sizeof(float) * (size_t(act_) + 2) + 1; }
+  void pack_compact(size_t i, char* out) const override {
+    RecordWriter w{out};
+    w.put(&u_[i * act_], act_);
+    w.put(&lp_[i], 1);
+    w.put(&ld_[i], 1);
+    w.put(&dual_[i], 1);
+  }
   // share of stored transitions with c > 0 (the paper's Figure 3 quantity)
   double violation_share() const { return size_ ? double(violations_) / double(size_) : 0.0; }
 

@@ -10,6 +10,15 @@
 // log to it (a kill during an append leaves a tail that no checkpoint refers to). When the
 // log holds more than twice the ring's capacity (a buffer smaller than the trial), the
 // next checkpoint starts a new generation holding only the ring's current contents.
+//   replay.actions        every write's compact record since the trial began (its actions
+//                         and log-weights), append-only: "RPLA" chunks (first write index,
+//                         count, compact and full record sizes, CRC-32 of the compact
+//                         records, CRC-32 of the full ones, compact records). About 4 % of
+//                         the replay log. A trial folder moved without its replay.*.log
+//                         resumes by re-simulating the envs from these actions; each chunk
+//                         of rebuilt records must match the CRC-32 of the records the trial
+//                         wrote, or the resume is refused. Kept only while it covers every
+//                         write (dropped if the ring overwrote writes between two checkpoints).
 #pragma once
 #include <cstdint>
 #include <filesystem>
@@ -27,6 +36,8 @@ struct CheckpointStats {
   uint64_t ckpt_bytes = 0;   // size of checkpoint.bin
   uint64_t log_bytes = 0;    // size of the replay log
   uint64_t appended = 0;     // records appended by the last save()
+  uint64_t actions_bytes = 0;  // size of replay.actions (0: none)
+  uint64_t resimulated = 0;    // records rebuilt by re-simulation in the last restore
 };
 
 class TrialStore {
@@ -47,15 +58,29 @@ class TrialStore {
 
   // after load(): read the store's log position from the payload reader (the first items)
   void read_position(sim::StateIO& io);
-  // ... and, once the trainer has read its own state, the ring's records from the log
-  void restore_ring(RecordRing& ring);
+  // ... and, once the trainer has read its own state, the ring's records from the log;
+  // when the log is missing or damaged, by re-simulating the envs from replay.actions
+  // (resim: the trainer's; empty: no rebuild). With `write` the rebuilt records become a
+  // new log generation, and a trial resumed from a checkpoint older than the actions log
+  // gets one (when its ring still holds every write); without, nothing in the folder changes.
+  void restore_ring(RecordRing& ring, const Resimulator& resim = {}, bool write = true);
+  // what restore_ring had to do besides reading the log (empty: nothing)
+  const std::string& restore_note() const { return note_; }
 
   const CheckpointStats& stats() const { return stats_; }
 
  private:
   std::filesystem::path log_path(uint64_t gen) const;
+  std::filesystem::path actions_path() const { return dir_ / "replay.actions"; }
   void append_log(RecordRing& ring);
   void compact_log(RecordRing& ring);
+  bool read_log(RecordRing& ring, std::string& why);
+  void append_actions(RecordRing& ring);
+  void rebuild(RecordRing& ring, const Resimulator& resim);
+  enum class Actions { unknown, on, off };  // unknown: a new trial, or a checkpoint without the log
+  Actions actions_ = Actions::unknown;
+  uint64_t act_bytes_ = 0, act_logged_ = 0;  // replay.actions' length and the writes it covers
+  std::string note_;
   std::filesystem::path dir_;
   uint64_t gen_ = 0, log_bytes_ = 0, logged_ = 0;  // log generation, its length, writes in it up to
   uint64_t cur_gen_ = 0, prev_gen_ = 0;            // generations of checkpoint.bin and .prev.bin

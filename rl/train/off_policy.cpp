@@ -102,6 +102,46 @@ void OffPolicyTrainer::persist(sim::StateIO& io) {
   fea_sum_ = sums[0], train_ret_ = sums[1], train_cost_ = sums[2], elapsed_ = sums[3];
 }
 
+Resimulator OffPolicyTrainer::resimulator() {
+  return [this](uint64_t n, const char* compact, const std::function<void(uint64_t, const char*)>& out) {
+    const int n_envs = n_envs_, od = od_, ad = ad_;
+    const float reward_scale = float(s_["reward_scale"]);
+    sim::VecEnv venv(env_id_, n_envs, sim::derive_seed(seed_, 1), s_.integer("threads"));
+    venv.reset();
+    const sim::EnvSpec& spec = venv.spec();
+    // a ring of one vector step packs the records exactly as the trainer's buffer does
+    ReplayBuffer step_records(size_t(n_envs), od, ad, 0);
+    const size_t cb = step_records.compact_bytes();
+    std::vector<float> x(venv.obs(), venv.obs() + size_t(n_envs) * od), u(size_t(n_envs) * ad), a(u.size());
+    std::vector<float> lp(n_envs), ld(n_envs);
+    std::vector<uint8_t> dual(n_envs);
+    std::vector<char> rec(step_records.record_bytes());
+    if (n % uint64_t(n_envs) != 0)
+      throw sim::StateError("the actions log holds " + std::to_string(n) + " writes, not a whole number of vector "
+                            "steps of " + std::to_string(n_envs) + " envs");
+    for (uint64_t g = 0; g < n; g += uint64_t(n_envs)) {
+      for (int i = 0; i < n_envs; ++i) {
+        RecordReader r{compact + (g + uint64_t(i)) * cb};
+        r.get(&u[size_t(i) * ad], ad);
+        r.get(&lp[i], 1);
+        r.get(&ld[i], 1);
+        r.get(&dual[i], 1);
+        to_env_action(spec, &u[size_t(i) * ad], &a[size_t(i) * ad]);
+      }
+      venv.step(a.data());
+      for (int i = 0; i < n_envs; ++i) {
+        const float* x2 = venv.done(i) ? venv.final_obs() + size_t(i) * od : venv.obs() + size_t(i) * od;
+        const float c = venv.costs()[i] > 0 ? 1.f : 0.f;
+        step_records.add(&x[size_t(i) * od], &u[size_t(i) * ad], x2, venv.rewards()[i] * reward_scale, c,
+                         venv.terminated(i), lp[i], ld[i], dual[i] != 0);
+        step_records.pack(size_t(i), rec.data());
+        out(g + uint64_t(i), rec.data());
+      }
+      std::copy(venv.obs(), venv.obs() + size_t(n_envs) * od, x.begin());
+    }
+  };
+}
+
 EvalRow OffPolicyTrainer::evaluate(long steps, long updates) {
   const int obs = sim::find_env(env_id_)->spec.obs_dim, act = sim::find_env(env_id_)->spec.act_dim;
   nn::Mat<float> X(1, obs), U, eps = nn::Mat<float>::Zero(1, act);

@@ -93,6 +93,8 @@ class Trainer {
   virtual void persist(sim::StateIO& io) = 0;
   // the replay ring whose records the checkpoint's log keeps (nullptr: none)
   virtual RecordRing* replay() = 0;
+  // rebuilds the replay's records from their compact form (empty: this trainer cannot)
+  virtual Resimulator resimulator() { return {}; }
 };
 
 class OffPolicyTrainer final : public Trainer {
@@ -107,6 +109,9 @@ class OffPolicyTrainer final : public Trainer {
            const SafePoint& pause = {});
   void persist(sim::StateIO& io) override;
   RecordRing* replay() override { return &buffer_; }
+  // a fresh copy of the training envs stepped with the stored actions from the trial's
+  // start: each write's x, x', r, c and terminated as the trainer stored them
+  Resimulator resimulator() override;
   long steps() const { return steps_; }  // samples taken so far
 
  private:

@@ -128,7 +128,18 @@ class Durable {
         store_.read_position(r);
         r.val("csv.bytes", csv_bytes);
         trainer_.persist(r);
-        if (rl::RecordRing* ring = trainer_.replay()) store_.restore_ring(*ring);
+        if (rl::RecordRing* ring = trainer_.replay()) {
+          store_.restore_ring(*ring, trainer_.resimulator());
+          if (!store_.restore_note().empty()) {
+            // a rebuilt replay (or a new actions log) is part of the trial's history
+            char secs[32];
+            std::snprintf(secs, sizeof secs, "%.1f", store_.stats().seconds);
+            const std::string line = store_.restore_note() + " (" + secs + " s)";
+            std::printf("%s\n", line.c_str());
+            std::fflush(stdout);
+            std::ofstream(dir_ / "resumes.log", std::ios::app) << "  replay: " << line << "\n";
+          }
+        }
         if (!r.at_end()) throw sim::StateError("checkpoint has data the code does not read (another version?)");
         resumed_ = true;
       } else {

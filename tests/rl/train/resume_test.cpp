@@ -11,6 +11,7 @@
 #include <functional>
 #include <memory>
 #include <set>
+#include <zlib.h>
 
 #include "rl/algo/registry.hpp"
 #include "rl/train/checkpoint.hpp"
@@ -70,8 +71,9 @@ struct Result {
   int safe_points = 0;
 };
 
+// between(k) runs after segment k stopped, before the next one loads (to damage the folder)
 Result run_segments(const std::string& algo, const std::string& env, const Settings& s, std::vector<int> stops,
-                    const fs::path& dir) {
+                    const fs::path& dir, const std::function<void(size_t)>& between = {}) {
   Result res;
   const auto& spec = fdpi::sim::find_env(env)->spec;
   TrialStore store(dir);
@@ -88,7 +90,7 @@ Result run_segments(const std::string& algo, const std::string& env, const Setti
       int seen_saved = 0;
       r.val("seen", seen_saved);
       t.persist(r);
-      if (RecordRing* ring = t.replay()) store.restore_ring(*ring);
+      if (RecordRing* ring = t.replay()) store.restore_ring(*ring, t.resimulator());
       REQUIRE(r.at_end());
       seen = seen_saved;
     };
@@ -127,6 +129,7 @@ Result run_segments(const std::string& algo, const std::string& env, const Setti
     }
     CHECK(done == !stopped);
     if (done) break;
+    if (between) between(seg);
   }
   res.safe_points = seen;
   return res;
@@ -164,7 +167,8 @@ Settings small(const std::string& algo) {
   return s;
 }
 
-void check_resume(const std::string& algo, const std::string& env, const Settings& s, std::vector<int> stops) {
+void check_resume(const std::string& algo, const std::string& env, const Settings& s, std::vector<int> stops,
+                  const std::function<void(size_t, const fs::path&)>& between = {}) {
   CAPTURE(algo);
   CAPTURE(env);
   const fs::path full_dir = fresh_dir(algo + "_full");
@@ -172,7 +176,9 @@ void check_resume(const std::string& algo, const std::string& env, const Setting
   fs::remove_all(full_dir);
   REQUIRE(full.safe_points > stops.back());
   const fs::path dir = fresh_dir(algo + "_seg");
-  const Result seg = run_segments(algo, env, s, stops, dir);
+  std::function<void(size_t)> hook;
+  if (between) hook = [&](size_t k) { between(k, dir); };
+  const Result seg = run_segments(algo, env, s, stops, dir, hook);
   REQUIRE(full.rows.size() == seg.rows.size());
   REQUIRE(!full.rows.empty());
   for (size_t i = 0; i < full.rows.size(); ++i) {
@@ -191,6 +197,68 @@ TEST_CASE("every off-policy algorithm resumes bit-identically (navigation env, r
     // stops inside the warm-up, between evaluations, and right after one
     check_resume(a.id, "SafetyPointGoal1-v0", small(a.id), {37, 151, 250, 330});
   }
+}
+
+namespace {
+// the folder as moved without its replay logs: only checkpoints and replay.actions remain
+void drop_replay_logs(const fs::path& dir) {
+  int dropped = 0;
+  for (auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".log" && e.path().filename().string().rfind("replay.", 0) == 0) {
+      fs::remove(e.path());
+      ++dropped;
+    }
+  REQUIRE(dropped > 0);
+  REQUIRE(fs::exists(dir / "replay.actions"));
+}
+}  // namespace
+
+TEST_CASE("an off-policy trial moved without its replay log resumes bit-identically (replay re-simulated)") {
+  // every other stop drops the logs, so the resumed segments also rebuild from a log
+  // generation that a rebuild wrote; the ring (300) wraps, so the rebuild re-simulates
+  // writes that are no longer in it
+  auto drop_some = [](size_t k, const fs::path& dir) {
+    if (k % 2 == 0) drop_replay_logs(dir);
+  };
+  for (const char* algo : {"sac-fdpi", "sac-lag", "dsac-t-pen"})
+    check_resume(algo, "SafetyPointGoal1-v0", small(algo), {37, 151, 250, 330}, drop_some);
+  Settings s = small("sac");
+  s.set("steps=600", "sac");
+  s.set("eval_every=600", "sac");
+  check_resume("sac", "SafetyAntVelocity-v1", s, {61, 160, 233}, drop_some);
+}
+
+TEST_CASE("a re-simulation that does not give back the replay is refused") {
+  const Settings s = small("sac-fdpi");
+  const fs::path dir = fresh_dir("resim_refused");
+  // stop at 37, then change one action in replay.actions (with its chunk's own CRC
+  // rewritten, so only the check against the original records can notice): the next
+  // segment's load must refuse
+  auto tamper = [&](size_t) {
+    drop_replay_logs(dir);
+    std::fstream f(dir / "replay.actions", std::ios::binary | std::ios::in | std::ios::out);
+    char h[36];
+    f.read(h, 36);
+    uint64_t n = 0;
+    uint32_t cb = 0;
+    std::memcpy(&n, h + 12, 8);
+    std::memcpy(&cb, h + 20, 4);
+    REQUIRE(cb == 2 * 4 + 2 * 4 + 1);  // u (2), L_p, L_d, the dual flag
+    std::vector<char> data(n * cb);
+    f.read(data.data(), std::streamsize(data.size()));
+    float u0 = 0;
+    std::memcpy(&u0, data.data() + 5 * cb, 4);
+    u0 = u0 > 0 ? u0 - 0.25f : u0 + 0.25f;
+    std::memcpy(data.data() + 5 * cb, &u0, 4);
+    const uint32_t c = uint32_t(crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(data.data()), uInt(data.size())));
+    f.seekp(28);
+    f.write(reinterpret_cast<const char*>(&c), 4);
+    f.seekp(36);
+    f.write(data.data(), std::streamsize(data.size()));
+  };
+  CHECK_THROWS_WITH_AS(run_segments("sac-fdpi", "SafetyPointGoal1-v0", s, {37}, dir, tamper),
+                       doctest::Contains("does not give back the replay's writes 0 to"), fdpi::sim::StateError);
+  fs::remove_all(dir);
 }
 
 TEST_CASE("SAC resumes bit-identically on every locomotion robot (ODE state rebuilt by replay)") {
@@ -275,7 +343,8 @@ struct CountingRing final : RecordRing {
   void pack(size_t s, char* out) const override { std::memcpy(out, &slots[s], 4); }
   void unpack(size_t s, const char* in) override { std::memcpy(&slots[s], in, 4); }
 };
-uint64_t restore(const fs::path& dir, CountingRing& ring, std::string* note = nullptr) {
+uint64_t restore(const fs::path& dir, CountingRing& ring, std::string* note = nullptr, const Resimulator& resim = {},
+                 std::string* restore_note = nullptr) {
   TrialStore store(dir);
   std::string msg;
   auto p = store.load(msg);
@@ -284,10 +353,151 @@ uint64_t restore(const fs::path& dir, CountingRing& ring, std::string* note = nu
   StateIO r(*p);
   store.read_position(r);
   r.val("n", ring.n);
-  store.restore_ring(ring);
+  store.restore_ring(ring, resim);
+  if (restore_note) *restore_note = store.restore_note();
   return ring.n;
 }
+// ... whose compact form (when `compact`) is the record's low byte, from which the
+// "simulation" gives back the record: write g holds g + 1
+struct CompactCountingRing final : RecordRing {
+  CountingRing r;
+  bool compact = true;
+  explicit CompactCountingRing(size_t c) : r(c) {}
+  size_t capacity() const override { return r.cap; }
+  uint64_t written() const override { return r.n; }
+  size_t record_bytes() const override { return 4; }
+  void pack(size_t s, char* out) const override { r.pack(s, out); }
+  void unpack(size_t s, const char* in) override { r.unpack(s, in); }
+  size_t compact_bytes() const override { return compact ? 1 : 0; }
+  void pack_compact(size_t s, char* out) const override { *out = char(r.slots[s] & 0xff); }
+};
+Resimulator counting_resim(uint32_t offset) {
+  return [offset](uint64_t n, const char* compact, const std::function<void(uint64_t, const char*)>& out) {
+    for (uint64_t g = 0; g < n; ++g) {
+      CHECK(uint8_t(compact[g]) == uint8_t(g + 1));
+      const uint32_t v = uint32_t(g + offset);
+      out(g, reinterpret_cast<const char*>(&v));
+    }
+  };
+}
 }  // namespace
+
+TEST_CASE("TrialStore: the actions log, started late, rebuilds a missing or damaged replay log") {
+  const fs::path dir = fresh_dir("actions");
+  CompactCountingRing ring(50);
+  auto save = [&] {
+    TrialStore store(dir);
+    std::string note;
+    if (auto p = store.load(note)) {  // a process per checkpoint, as a resumed trial
+      StateIO r(*p);
+      store.read_position(r);
+      uint64_t n = 0;
+      r.val("n", n);
+      CompactCountingRing tmp(50);
+      tmp.r.n = n;
+      tmp.compact = ring.compact;
+      store.restore_ring(tmp);
+    }
+    store.save(&ring, [&](StateIO& w) { w.val("n", ring.r.n); });
+    return store.stats();
+  };
+  // a trial from before the actions log: none is written
+  ring.compact = false;
+  for (int i = 0; i < 7; ++i) ring.r.add();
+  save();
+  CHECK(!fs::exists(dir / "replay.actions"));
+  // the binary that keeps one resumes it: started from the replay log, then appended to
+  ring.compact = true;
+  for (int i = 0; i < 9; ++i) ring.r.add();
+  CHECK(save().actions_bytes == 2 * 36 + 16);  // a chunk of 7 started from the log, one of 9 appended
+  for (int i = 0; i < 20; ++i) ring.r.add();
+  CHECK(save().actions_bytes == 3 * 36 + 36);
+  const std::vector<uint32_t> want = ring.r.slots;
+  // without the replay log: rebuilt, and said so
+  fs::remove(dir / "replay.0.log");
+  {
+    CompactCountingRing r(50);
+    std::string note, rnote;
+    CountingRing& plain = r.r;
+    TrialStore store(dir);
+    auto p = store.load(note);
+    REQUIRE(p);
+    StateIO in(*p);
+    store.read_position(in);
+    in.val("n", plain.n);
+    store.restore_ring(r, counting_resim(1));
+    CHECK(plain.slots == want);
+    CHECK(store.restore_note().find("rebuilt by re-simulating") != std::string::npos);
+    CHECK(store.stats().resimulated == 36);
+    // a re-simulation that gives other records is refused, naming the writes
+    CompactCountingRing bad(50);
+    TrialStore s2(dir);
+    auto p2 = s2.load(note);
+    StateIO in2(*p2);
+    s2.read_position(in2);
+    in2.val("n", bad.r.n);
+    CHECK_THROWS_WITH_AS(s2.restore_ring(bad, counting_resim(2)), doctest::Contains("writes 0 to 6"),
+                         fdpi::sim::StateError);
+    // and with no way to re-simulate, the missing log is the error, as before
+    CompactCountingRing none(50);
+    TrialStore s3(dir);
+    auto p3 = s3.load(note);
+    StateIO in3(*p3);
+    s3.read_position(in3);
+    in3.val("n", none.r.n);
+    CHECK_THROWS_WITH_AS(s3.restore_ring(none), doctest::Contains("holds 0 bytes"), fdpi::sim::StateError);
+  }
+  // the rebuild wrote a new log generation; a damaged one is rebuilt too
+  {
+    CompactCountingRing r(50);
+    TrialStore store(dir);
+    std::string note;
+    auto p = store.load(note);
+    StateIO in(*p);
+    store.read_position(in);
+    in.val("n", r.r.n);
+    store.restore_ring(r, counting_resim(1));
+    REQUIRE(fs::exists(dir / "replay.1.log"));
+    store.save(&r, [&](StateIO& w) { w.val("n", r.r.n); });
+  }
+  {
+    std::fstream f(dir / "replay.1.log", std::ios::binary | std::ios::in | std::ios::out);
+    f.seekp(40);
+    f.put('\x7f');
+  }
+  {
+    CountingRing plain(50);  // no compact form: the damage is the error
+    CHECK_THROWS_WITH_AS(restore(dir, plain), doctest::Contains("checksum mismatch"), fdpi::sim::StateError);
+  }
+  {
+    CompactCountingRing r(50);
+    TrialStore store(dir);
+    std::string note;
+    auto p = store.load(note);
+    StateIO in(*p);
+    store.read_position(in);
+    in.val("n", r.r.n);
+    store.restore_ring(r, counting_resim(1), false);  // read-only: nothing written
+    CHECK(r.r.slots == want);
+    CHECK(store.restore_note().find("checksum mismatch") != std::string::npos);
+    CHECK(!fs::exists(dir / "replay.2.log"));
+  }
+  // a ring that overwrote writes before they were logged can no longer keep the actions log
+  {
+    const fs::path d2 = fresh_dir("actions_wrap");
+    CompactCountingRing r(10);
+    TrialStore store(d2);
+    for (int i = 0; i < 8; ++i) r.r.add();
+    store.save(&r, [&](StateIO& w) { w.val("n", r.r.n); });
+    CHECK(fs::exists(d2 / "replay.actions"));
+    for (int i = 0; i < 11; ++i) r.r.add();
+    store.save(&r, [&](StateIO& w) { w.val("n", r.r.n); });
+    CHECK(!fs::exists(d2 / "replay.actions"));
+    CHECK(store.stats().actions_bytes == 0);
+    fs::remove_all(d2);
+  }
+  fs::remove_all(dir);
+}
 
 TEST_CASE("TrialStore: rotation, damaged newest checkpoint, torn log tail, compaction") {
   const fs::path dir = fresh_dir("store");
