@@ -459,6 +459,25 @@ void TrialStore::restore_ring(RecordRing& ring, const Resimulator& resim, bool w
                           " writes but its log position says " + std::to_string(logged_));
   std::string why;
   if (!read_log(ring, why)) {
+    // a checkpoint written just before its actions log was started (the resume that
+    // started it stopped before its first checkpoint): the log's chunks up to the
+    // checkpoint's write count
+    if (actions_ == Actions::unknown && ring.compact_bytes() > 0 && fs::exists(actions_path())) {
+      std::ifstream f(actions_path(), std::ios::binary);
+      uint64_t at = 0, next = 0, n = 0;
+      char h[kActHeader];
+      while (next < ring.written() && f.read(h, kActHeader) && std::memcmp(h, kActChunk, 4) == 0) {
+        std::memcpy(&n, h + 12, 8);
+        next += n;
+        at += kActHeader + n * ring.compact_bytes();
+        f.seekg(std::streamoff(at));
+      }
+      if (next == ring.written()) {
+        actions_ = Actions::on;
+        act_bytes_ = at;
+        act_logged_ = next;
+      }
+    }
     const bool can = resim && actions_ == Actions::on && ring.compact_bytes() > 0;
     if (!can)
       throw sim::StateError(why + (ring.compact_bytes() == 0 || !resim

@@ -406,8 +406,40 @@ TEST_CASE("TrialStore: the actions log, started late, rebuilds a missing or dama
   for (int i = 0; i < 7; ++i) ring.r.add();
   save();
   CHECK(!fs::exists(dir / "replay.actions"));
-  // the binary that keeps one resumes it: started from the replay log, then appended to
   ring.compact = true;
+  {
+    // a resume that started the actions log and stopped before its first checkpoint: the
+    // checkpoint does not know the log, which still rebuilds the replay
+    const fs::path moved = fresh_dir("actions_moved");
+    {
+      CompactCountingRing r(50);
+      CHECK(restore(dir, r.r) == 7);  // (a plain ring: only to read the count)
+      CompactCountingRing c(50);
+      TrialStore store(dir);
+      std::string note;
+      auto p = store.load(note);
+      StateIO in(*p);
+      store.read_position(in);
+      in.val("n", c.r.n);
+      store.restore_ring(c, counting_resim(1));
+      CHECK(store.restore_note().find("started") != std::string::npos);
+    }
+    fs::copy(dir, moved, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+    fs::remove(moved / "replay.0.log");
+    CompactCountingRing r(50);
+    TrialStore store(moved);
+    std::string note;
+    auto p = store.load(note);
+    REQUIRE(p);
+    StateIO in(*p);
+    store.read_position(in);
+    in.val("n", r.r.n);
+    store.restore_ring(r, counting_resim(1));
+    CHECK(store.restore_note().find("rebuilt") != std::string::npos);
+    CHECK(r.r.slots == ring.r.slots);
+    fs::remove_all(moved);
+  }
+  // the binary that keeps one resumes it: started from the replay log, then appended to
   for (int i = 0; i < 9; ++i) ring.r.add();
   CHECK(save().actions_bytes == 2 * 36 + 16);  // a chunk of 7 started from the log, one of 9 appended
   for (int i = 0; i < 20; ++i) ring.r.add();
