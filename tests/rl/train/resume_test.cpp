@@ -371,6 +371,18 @@ struct CompactCountingRing final : RecordRing {
   size_t compact_bytes() const override { return compact ? 1 : 0; }
   void pack_compact(size_t s, char* out) const override { *out = char(r.slots[s] & 0xff); }
 };
+// a process reopening the folder: the store with its checkpoint's position read, the
+// ring's write count set (the ring's records are left to restore_ring)
+std::unique_ptr<TrialStore> reopen(const fs::path& dir, uint64_t& n) {
+  auto store = std::make_unique<TrialStore>(dir);
+  std::string note;
+  auto p = store->load(note);
+  REQUIRE(p);
+  StateIO in(*p);
+  store->read_position(in);
+  in.val("n", n);
+  return store;
+}
 Resimulator counting_resim(uint32_t offset) {
   return [offset](uint64_t n, const char* compact, const std::function<void(uint64_t, const char*)>& out) {
     for (uint64_t g = 0; g < n; ++g) {
@@ -415,27 +427,16 @@ TEST_CASE("TrialStore: the actions log, started late, rebuilds a missing or dama
       CompactCountingRing r(50);
       CHECK(restore(dir, r.r) == 7);  // (a plain ring: only to read the count)
       CompactCountingRing c(50);
-      TrialStore store(dir);
-      std::string note;
-      auto p = store.load(note);
-      StateIO in(*p);
-      store.read_position(in);
-      in.val("n", c.r.n);
-      store.restore_ring(c, counting_resim(1));
-      CHECK(store.restore_note().find("started") != std::string::npos);
+      auto store = reopen(dir, c.r.n);
+      store->restore_ring(c, counting_resim(1));
+      CHECK(store->restore_note().find("started") != std::string::npos);
     }
     fs::copy(dir, moved, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
     fs::remove(moved / "replay.0.log");
     CompactCountingRing r(50);
-    TrialStore store(moved);
-    std::string note;
-    auto p = store.load(note);
-    REQUIRE(p);
-    StateIO in(*p);
-    store.read_position(in);
-    in.val("n", r.r.n);
-    store.restore_ring(r, counting_resim(1));
-    CHECK(store.restore_note().find("rebuilt") != std::string::npos);
+    auto store = reopen(moved, r.r.n);
+    store->restore_ring(r, counting_resim(1));
+    CHECK(store->restore_note().find("rebuilt") != std::string::npos);
     CHECK(r.r.slots == ring.r.slots);
     fs::remove_all(moved);
   }
@@ -449,48 +450,29 @@ TEST_CASE("TrialStore: the actions log, started late, rebuilds a missing or dama
   fs::remove(dir / "replay.0.log");
   {
     CompactCountingRing r(50);
-    std::string note, rnote;
     CountingRing& plain = r.r;
-    TrialStore store(dir);
-    auto p = store.load(note);
-    REQUIRE(p);
-    StateIO in(*p);
-    store.read_position(in);
-    in.val("n", plain.n);
-    store.restore_ring(r, counting_resim(1));
+    auto store = reopen(dir, plain.n);
+    store->restore_ring(r, counting_resim(1));
     CHECK(plain.slots == want);
-    CHECK(store.restore_note().find("rebuilt by re-simulating") != std::string::npos);
-    CHECK(store.stats().resimulated == 36);
+    CHECK(store->restore_note().find("rebuilt by re-simulating") != std::string::npos);
+    CHECK(store->stats().resimulated == 36);
     // a re-simulation that gives other records is refused, naming the writes
     CompactCountingRing bad(50);
-    TrialStore s2(dir);
-    auto p2 = s2.load(note);
-    StateIO in2(*p2);
-    s2.read_position(in2);
-    in2.val("n", bad.r.n);
-    CHECK_THROWS_WITH_AS(s2.restore_ring(bad, counting_resim(2)), doctest::Contains("writes 0 to 6"),
+    auto s2 = reopen(dir, bad.r.n);
+    CHECK_THROWS_WITH_AS(s2->restore_ring(bad, counting_resim(2)), doctest::Contains("writes 0 to 6"),
                          fdpi::sim::StateError);
     // and with no way to re-simulate, the missing log is the error, as before
     CompactCountingRing none(50);
-    TrialStore s3(dir);
-    auto p3 = s3.load(note);
-    StateIO in3(*p3);
-    s3.read_position(in3);
-    in3.val("n", none.r.n);
-    CHECK_THROWS_WITH_AS(s3.restore_ring(none), doctest::Contains("holds 0 bytes"), fdpi::sim::StateError);
+    auto s3 = reopen(dir, none.r.n);
+    CHECK_THROWS_WITH_AS(s3->restore_ring(none), doctest::Contains("holds 0 bytes"), fdpi::sim::StateError);
   }
   // the rebuild wrote a new log generation; a damaged one is rebuilt too
   {
     CompactCountingRing r(50);
-    TrialStore store(dir);
-    std::string note;
-    auto p = store.load(note);
-    StateIO in(*p);
-    store.read_position(in);
-    in.val("n", r.r.n);
-    store.restore_ring(r, counting_resim(1));
+    auto store = reopen(dir, r.r.n);
+    store->restore_ring(r, counting_resim(1));
     REQUIRE(fs::exists(dir / "replay.1.log"));
-    store.save(&r, [&](StateIO& w) { w.val("n", r.r.n); });
+    store->save(&r, [&](StateIO& w) { w.val("n", r.r.n); });
   }
   {
     std::fstream f(dir / "replay.1.log", std::ios::binary | std::ios::in | std::ios::out);
@@ -503,15 +485,10 @@ TEST_CASE("TrialStore: the actions log, started late, rebuilds a missing or dama
   }
   {
     CompactCountingRing r(50);
-    TrialStore store(dir);
-    std::string note;
-    auto p = store.load(note);
-    StateIO in(*p);
-    store.read_position(in);
-    in.val("n", r.r.n);
-    store.restore_ring(r, counting_resim(1), false);  // read-only: nothing written
+    auto store = reopen(dir, r.r.n);
+    store->restore_ring(r, counting_resim(1), false);  // read-only: nothing written
     CHECK(r.r.slots == want);
-    CHECK(store.restore_note().find("checksum mismatch") != std::string::npos);
+    CHECK(store->restore_note().find("checksum mismatch") != std::string::npos);
     CHECK(!fs::exists(dir / "replay.2.log"));
   }
   // a ring that overwrote writes before they were logged can no longer keep the actions log
