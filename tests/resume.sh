@@ -110,6 +110,18 @@ for _ in $(seq 600); do [ "$( { wc -l < "$tmp/moved/progress.csv"; } 2>/dev/null
 kill -TERM $pid; wait $pid 2>/dev/null
 ls "$tmp/moved/state/"replay.*.log >/dev/null 2>&1 || { echo "FAIL moved: no replay log to drop"; fail=1; }
 rm -f "$tmp/moved/state/"replay.*.log
+# progress.csv shorter than the checkpoint counts (copied before it): refused, nothing changed
+cp "$tmp/moved/progress.csv" "$tmp/moved-progress.csv"
+truncate -s 100 "$tmp/moved/progress.csv"
+before=$(ls "$tmp/moved/state"; md5sum "$tmp/moved/state/"*)
+out=$("$F" run --resume "$tmp/moved" 2>&1); rc=$?
+if [ $rc -eq 0 ] || ! echo "$out" | grep -q "rows the trial had written are missing" ||
+   [ "$before" != "$(ls "$tmp/moved/state"; md5sum "$tmp/moved/state/"*)" ]; then
+  echo "FAIL moved: a short progress.csv gave exit $rc: $out"; fail=1
+else
+  echo "ok   a progress.csv shorter than the checkpoint's count refused (exit $rc), state/ unchanged"
+fi
+cp "$tmp/moved-progress.csv" "$tmp/moved/progress.csv"
 if ! "$F" run --resume "$tmp/moved" >"$tmp/moved-resume.log" 2>&1; then
   echo "FAIL moved: resume without the replay log: $(cat "$tmp/moved-resume.log")"; fail=1
 elif ! grep -q "rebuilt by re-simulating the envs" "$tmp/moved-resume.log" ||

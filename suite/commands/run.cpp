@@ -127,6 +127,7 @@ class Durable {
         sim::StateIO r(*payload);
         store_.read_position(r);
         r.val("csv.bytes", csv_bytes);
+        check_progress(csv_bytes);
         trainer_.persist(r);
         if (rl::RecordRing* ring = trainer_.replay()) {
           store_.restore_ring(*ring, trainer_.resimulator());
@@ -154,6 +155,17 @@ class Durable {
     last_ = std::chrono::steady_clock::now();
   }
   bool resumed() const { return resumed_; }
+
+  // the rows the checkpoint counted must all be in progress.csv (checked before anything changes)
+  void check_progress(uint64_t csv_bytes) const {
+    const fs::path p = dir_ / "progress.csv";
+    const uint64_t have = fs::exists(p) ? fs::file_size(p) : 0;
+    if (have < csv_bytes)
+      throw sim::StateError(p.string() + " holds " + std::to_string(have) + " bytes, but the checkpoint was written "
+                            "when it held " + std::to_string(csv_bytes) + ": rows the trial had written are missing "
+                            "(a folder copied while its trial ran, progress.csv before state/checkpoint.bin?); put "
+                            "back the whole progress.csv of that checkpoint");
+  }
   std::FILE* csv() const { return csv_; }
 
   void checkpoint() {
