@@ -488,9 +488,21 @@ void TrialStore::restore_ring(RecordRing& ring, const Resimulator& resim, bool w
     note_ = why + ": the replay's " + std::to_string(ring.written()) + " writes were rebuilt by re-simulating the envs "
             "from " + actions_path().string() + " (every chunk's CRC-32 matches the original records)";
     if (write) compact_log(ring);  // a new generation the next checkpoint refers to
-  } else if (write && actions_ == Actions::unknown && ring.compact_bytes() > 0) {
-    // a checkpoint from before the actions log: start one if the ring still holds every write
-    if (ring.written() <= ring.capacity()) {
+  } else if (write && ring.compact_bytes() > 0) {
+    std::string was;
+    if (actions_ == Actions::on) {
+      // the actions log the checkpoint counts on must be there (appending to a missing or
+      // shorter one would leave a hole in it)
+      std::error_code ec;
+      const fs::path p = actions_path();
+      if (!fs::exists(p) || fs::file_size(p, ec) < act_bytes_) {
+        actions_ = Actions::unknown;
+        was = " (the checkpoint's was missing or short)";
+      }
+    }
+    // a checkpoint from before the actions log (or one whose log is gone): start one from
+    // the replay if the ring still holds every write
+    if (actions_ == Actions::unknown && ring.written() <= ring.capacity()) {
       const fs::path p = actions_path();
       const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       if (fd < 0) io_error("cannot create the actions log", p);
@@ -505,8 +517,8 @@ void TrialStore::restore_ring(RecordRing& ring, const Resimulator& resim, bool w
       ::close(fd);
       actions_ = Actions::on;
       act_logged_ = ring.written();
-      note_ = "started " + p.string() + " from the replay log (" + std::to_string(ring.written()) + " writes)";
-    } else {
+      note_ = "started " + p.string() + " from the replay log (" + std::to_string(ring.written()) + " writes)" + was;
+    } else if (actions_ == Actions::unknown) {
       actions_ = Actions::off;
     }
   }

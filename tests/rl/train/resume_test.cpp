@@ -491,6 +491,34 @@ TEST_CASE("TrialStore: the actions log, started late, rebuilds a missing or dama
     CHECK(store->restore_note().find("checksum mismatch") != std::string::npos);
     CHECK(!fs::exists(dir / "replay.2.log"));
   }
+  // an actions log lost while the replay log is kept: started again from the replay, not
+  // appended to across a hole
+  {
+    fs::remove(dir / "replay.actions");
+    std::fstream f(dir / "replay.1.log", std::ios::binary | std::ios::in | std::ios::out);
+    f.seekp(40);
+    f.put(char(want[3] & 0xff));  // undo the damage above: the log is whole again
+  }
+  {
+    CompactCountingRing r(50);
+    auto store = reopen(dir, r.r.n);
+    store->restore_ring(r, counting_resim(1));
+    CHECK(store->restore_note().find("started") != std::string::npos);
+    CHECK(store->restore_note().find("missing or short") != std::string::npos);
+    CHECK(r.r.slots == want);
+    for (int i = 0; i < 4; ++i) r.r.add();
+    store->save(&r, [&](StateIO& w) { w.val("n", r.r.n); });
+    CHECK(store->stats().actions_bytes == 36 + 36 + 36 + 4);  // 36 writes again, then 4
+  }
+  for (auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".log") fs::remove(e.path());
+  {
+    CompactCountingRing r(50);
+    auto store = reopen(dir, r.r.n);
+    store->restore_ring(r, counting_resim(1));
+    CHECK(store->restore_note().find("rebuilt") != std::string::npos);
+    CHECK(r.r.n == 40);
+  }
   // a ring that overwrote writes before they were logged can no longer keep the actions log
   {
     const fs::path d2 = fresh_dir("actions_wrap");
