@@ -254,8 +254,10 @@ for f in "$tmp/fd/analysis/feasibility_error.svg" "$tmp/fd/analysis/trajectories
 done
 # analyze paradox on hand-made trials: 20 rows each, so the last 2 rows are scored (the first
 # 18 are far off, so scoring all rows would show); per-algo means by hand: FPI (seeds 0, 1)
-# return 10, cost 4, violation 0.02, G sd 0.3; FDPI return 10.1, cost 2, violation 0.11,
-# G sd 0.14; SAC-Lag cost 3. A g_target=mean FDPI trial and an unfinished one must not enter.
+# return 10, cost 4, violation 0.02, G sd 0.3; FDPI return 10.1, cost 1.5, violation 0.11,
+# G sd 0.14; SAC-Lag cost 3. Over seeds (sd with n - 1): FPI return and cost sd sqrt(2) = 1.414;
+# FDPI return sd 0.566, cost sd 0.707; so the cost difference -2.5 has the standard error
+# sqrt(2/2 + 0.5/2) = 1.118 (z = -2.24) and the return difference 0.1 sqrt(2/2 + 0.32/2) = 1.077. A g_target=mean FDPI trial and an unfinished one must not enter.
 python3 - "$tmp/px" <<'PY'
 import json, os, sys
 root = sys.argv[1]
@@ -276,27 +278,28 @@ def trial(name, algo, seed, ret, cost, viol, gsd=None, settings=None, status="fi
 trial("fpi0", "sac-fpi", 0, [10, 12], [4, 6], [0.01, 0.03], 0.2)
 trial("fpi1", "sac-fpi", 1, [9, 9], [3, 3], [0.02, 0.02], 0.4)
 trial("fdpi0", "sac-fdpi", 0, [10.5, 10.5], [1, 3], [0.12, 0.12], 0.1)
-trial("fdpi1", "sac-fdpi", 1, [9.7, 9.7], [2, 2], [0.10, 0.10], 0.18)
+trial("fdpi1", "sac-fdpi", 1, [9.7, 9.7], [1, 1], [0.10, 0.10], 0.18)
 trial("fdpi-mean", "sac-fdpi", 2, [50, 50], [50, 50], [0.9, 0.9], 0.9, {"g_target": 1.0})
 trial("fdpi-run", "sac-fdpi", 3, [50, 50], [50, 50], [0.9, 0.9], 0.9, status="running")
 trial("lag0", "sac-lag", 0, [20, 20], [3, 3], [0.05, 0.05])
 PY
 px="$tmp/px"
 check analyze-paradox 0 "$FDPI" analyze paradox "$px/fpi0" "$px/fpi1" "$px/fdpi0" "$px/fdpi1" "$px/fdpi-mean" "$px/fdpi-run" "$px/lag0" --json "$tmp/px.json"
-expect analyze-paradox "^sac-fdpi *2 0,1 *10.100 *2.000 *0.11000 *0.1400"
-expect analyze-paradox "^sac-fpi *2 0,1 *10.000 *4.000 *0.02000 *0.3000"
+expect analyze-paradox "^sac-fdpi *2 0,1 *10.100 *1.500 *0.11000 *0.1400 *0.566 *0.707 20000$"
+expect analyze-paradox "^sac-fpi *2 0,1 *10.000 *4.000 *0.02000 *0.3000 *1.414 *1.414 20000$"
 expect analyze-paradox "^sac-fdpi g_target=mean *1 2 "
 expect_text analyze-paradox "violation share FDPI / FPI = 5.500 (target >= 5; paper Fig. 3 about 10): met"
 expect_text analyze-paradox "G error sd FDPI / FPI = 0.467 (target <= 0.5) over 2 and 2 seeds: met"
-expect_text analyze-paradox "cost FDPI 2.000 <= FPI 4.000: met"
-expect_text analyze-paradox "cost FDPI 2.000 <= SAC-Lag 3.000: met"
-expect_text analyze-paradox "return |FDPI 10.100 - FPI 10.000| = 0.100 <= 10 % of |FPI| = 1.000: met"
+expect_text analyze-paradox "cost FDPI 1.500 <= FPI 4.000: met; difference -2.500, standard error 1.118 over seeds, z = -2.24: beyond 2 standard errors"
+expect_text analyze-paradox "cost FDPI 1.500 <= SAC-Lag 3.000: met; no seed spread (one seed on a side)"
+expect_text analyze-paradox "return |FDPI 10.100 - FPI 10.000| = 0.100 <= 10 % of |FPI| = 1.000: met; difference 0.100, standard error 1.077 over seeds, z = 0.09: inside 2 standard errors, not distinguishable from the seed spread"
 expect_text analyze-paradox "left out: $px/fdpi-run: interrupted at 20000 of 20000 (--partial counts it)"
 python3 -c "import json,sys; j=json.load(open(sys.argv[1]))['envs']['SafetyPointGoal1-v0']; \
-assert [v['met'] for v in j['verdict']] == [True]*5, j['verdict']; assert abs(j['algos']['sac-fdpi']['g_error_sd'] - 0.14) < 1e-12" \
+assert [v['met'] for v in j['verdict']] == [True]*5, j['verdict']; assert abs(j['algos']['sac-fdpi']['g_error_sd'] - 0.14) < 1e-12; \
+assert abs(j['verdict'][2]['spread']['z'] + 2.5 / 1.25 ** 0.5) < 1e-12, j['verdict'][2]; assert j['verdict'][3]['spread']['z'] is None" \
   "$tmp/px.json" || { echo "FAIL analyze-paradox: JSON"; fail=1; }
 check analyze-paradox-partial 0 "$FDPI" analyze paradox --partial "$px/fpi0" "$px/fpi1" "$px/fdpi0" "$px/fdpi1" "$px/fdpi-run"
-expect analyze-paradox-partial "^sac-fdpi *3 0,1,3 *23.400 *18.000 *0.37333"
+expect analyze-paradox-partial "^sac-fdpi *3 0,1,3 *23.400 *17.667 *0.37333"
 check analyze-paradox-none 2 "$FDPI" analyze paradox; expect analyze-paradox-none "name the run folders"
 check analyze-paradox-opt 2 "$FDPI" analyze paradox "$px/fpi0" --svg x; expect analyze-paradox-opt "unknown option '--svg'"
 check analyze-paradox-nodir 2 "$FDPI" analyze paradox "$tmp/nowhere"; expect analyze-paradox-nodir "holds no trial"

@@ -441,9 +441,50 @@ struct ParadoxRun {
 struct ParadoxMean {
   int n = 0, n_viol = 0, n_gsd = 0;
   double ret = 0, cost = 0, viol = 0, gsd = 0;
+  double ret_sd = NAN, cost_sd = NAN;     // sample sd over seeds (n − 1); NAN with one seed
+  std::vector<double> rets, costs;        // the per-seed scores
   std::vector<uint64_t> seeds;
   std::set<long> budgets;
 };
+
+// sample standard deviation (n − 1) of per-seed scores about their mean; NAN below two seeds
+double seed_sd(const std::vector<double>& v, double mean) {
+  if (v.size() < 2) return NAN;
+  double ss = 0;
+  for (double x : v) ss += (x - mean) * (x - mean);
+  return std::sqrt(ss / double(v.size() - 1));
+}
+
+// The seed-to-seed noise of a difference of two means (Welch's standard error,
+// sqrt(sd_a²/n_a + sd_b²/n_b)), printed beside a "met": with a handful of seeds a mean
+// difference inside 2 standard errors is not a finding. NAN when a side has one seed.
+struct Spread {
+  double diff = NAN, se = NAN, z = NAN;
+  std::string text() const {
+    char b[200];
+    if (std::isnan(se)) return "no seed spread (one seed on a side)";
+    if (se == 0) {
+      std::snprintf(b, sizeof b, "difference %.3f, standard error 0 over seeds", diff);
+      return b;
+    }
+    std::snprintf(b, sizeof b, "difference %.3f, standard error %.3f over seeds, z = %.2f: %s", diff, se, z,
+                  std::abs(z) < 2 ? "inside 2 standard errors, not distinguishable from the seed spread"
+                                  : "beyond 2 standard errors");
+    return b;
+  }
+};
+Spread spread(double mean_a, double sd_a, int n_a, double mean_b, double sd_b, int n_b) {
+  Spread s;
+  s.diff = mean_a - mean_b;
+  if (n_a < 2 || n_b < 2) return s;
+  s.se = std::sqrt(sd_a * sd_a / n_a + sd_b * sd_b / n_b);
+  s.z = s.se > 0 ? s.diff / s.se : NAN;
+  return s;
+}
+nlohmann::ordered_json spread_json(const Spread& s) {
+  auto num = [](double x) { return std::isnan(x) ? nlohmann::ordered_json() : nlohmann::ordered_json(x); };
+  return {{"difference", num(s.diff)}, {"standard_error", num(s.se)}, {"z", num(s.z)}};
+}
 
 // the settings in which a trial differs from its algorithm's defaults (bookkeeping ones
 // aside), as "key=value ...": trials of one algorithm are averaged only within one variant
@@ -558,6 +599,8 @@ int paradox(const std::vector<std::string>& argv) {
     ++m.n;
     m.ret += r.ret;
     m.cost += r.cost;
+    m.rets.push_back(r.ret);
+    m.costs.push_back(r.cost);
     if (!std::isnan(r.viol)) {
       ++m.n_viol;
       m.viol += r.viol;
@@ -573,6 +616,8 @@ int paradox(const std::vector<std::string>& argv) {
     for (auto& [a, m] : algos) {
       m.ret /= m.n;
       m.cost /= m.n;
+      m.ret_sd = seed_sd(m.rets, m.ret);
+      m.cost_sd = seed_sd(m.costs, m.cost);
       m.viol = m.n_viol ? m.viol / m.n_viol : NAN;
       m.gsd = m.n_gsd ? m.gsd / m.n_gsd : NAN;
     }
@@ -585,17 +630,20 @@ int paradox(const std::vector<std::string>& argv) {
   for (const auto& [env, algos] : by) {
     int w = 9;
     for (const auto& [a, m] : algos) w = std::max(w, int(a.size()));
-    std::printf("\n%s (the verdict compares the algorithms' default settings)\n%-*s %5s %-16s %9s %9s %9s %8s %s\n",
-                env.c_str(), w, "algo", "seeds", "seed list", "return", "cost", "viol", "G sd", "steps");
+    std::printf("\n%s (the verdict compares the algorithms' default settings)\n%-*s %5s %-16s %9s %9s %9s %8s %9s %9s %s\n",
+                env.c_str(), w, "algo", "seeds", "seed list", "return", "cost", "viol", "G sd", "ret sd", "cost sd",
+                "steps");
     nlohmann::ordered_json je;
     for (const auto& [a, m] : algos) {
       std::string sl, bl;
       for (uint64_t s : m.seeds) sl += (sl.empty() ? "" : ",") + std::to_string(s);
       for (long b : m.budgets) bl += (bl.empty() ? "" : ",") + std::to_string(b);
-      std::printf("%-*s %5d %-16s %9.3f %9.3f %9.5f %8.4f %s\n", w, a.c_str(), m.n, sl.c_str(), m.ret, m.cost, m.viol,
-                  m.gsd, bl.c_str());
+      std::printf("%-*s %5d %-16s %9.3f %9.3f %9.5f %8.4f %9.3f %9.3f %s\n", w, a.c_str(), m.n, sl.c_str(), m.ret,
+                  m.cost, m.viol, m.gsd, m.ret_sd, m.cost_sd, bl.c_str());
       je["algos"][a] = {{"seeds", m.seeds}, {"steps", std::vector<long>(m.budgets.begin(), m.budgets.end())},
                         {"return", m.ret}, {"cost", m.cost},
+                        {"return_sd_over_seeds", std::isnan(m.ret_sd) ? nlohmann::ordered_json() : nlohmann::ordered_json(m.ret_sd)},
+                        {"cost_sd_over_seeds", std::isnan(m.cost_sd) ? nlohmann::ordered_json() : nlohmann::ordered_json(m.cost_sd)},
                         {"violation_share", m.n_viol ? nlohmann::ordered_json(m.viol) : nlohmann::ordered_json()},
                         {"g_error_sd", m.n_gsd ? nlohmann::ordered_json(m.gsd) : nlohmann::ordered_json()},
                         {"g_error_sd_seeds", m.n_gsd}};
@@ -630,20 +678,26 @@ int paradox(const std::vector<std::string>& argv) {
       std::printf("G error sd: no verdict (run fdpi analyze feasibility on the finished trials first)\n");
     }
     // Table 2's pattern: FDPI's cost no higher than FPI's and SAC-Lag's, return within 10 % of FPI's
+    // (each with the difference's seed-to-seed standard error beside it)
     const bool c1 = D.cost <= P.cost;
-    std::printf("cost FDPI %.3f <= FPI %.3f: %s\n", D.cost, P.cost, yes_no(c1));
-    jv.push_back({{"check", "cost FDPI <= FPI"}, {"value", D.cost - P.cost}, {"met", c1}});
+    const Spread s1 = spread(D.cost, D.cost_sd, D.n, P.cost, P.cost_sd, P.n);
+    std::printf("cost FDPI %.3f <= FPI %.3f: %s; %s\n", D.cost, P.cost, yes_no(c1), s1.text().c_str());
+    jv.push_back({{"check", "cost FDPI <= FPI"}, {"value", D.cost - P.cost}, {"met", c1}, {"spread", spread_json(s1)}});
     if (lag != algos.end()) {
-      const bool c2 = D.cost <= lag->second.cost;
-      std::printf("cost FDPI %.3f <= SAC-Lag %.3f: %s\n", D.cost, lag->second.cost, yes_no(c2));
-      jv.push_back({{"check", "cost FDPI <= SAC-Lag"}, {"value", D.cost - lag->second.cost}, {"met", c2}});
+      const ParadoxMean& L = lag->second;
+      const bool c2 = D.cost <= L.cost;
+      const Spread s2 = spread(D.cost, D.cost_sd, D.n, L.cost, L.cost_sd, L.n);
+      std::printf("cost FDPI %.3f <= SAC-Lag %.3f: %s; %s\n", D.cost, L.cost, yes_no(c2), s2.text().c_str());
+      jv.push_back({{"check", "cost FDPI <= SAC-Lag"}, {"value", D.cost - L.cost}, {"met", c2}, {"spread", spread_json(s2)}});
     } else {
       std::printf("cost against SAC-Lag: no verdict (no sac-lag trials)\n");
     }
     const double dr = std::abs(D.ret - P.ret), tol = 0.1 * std::abs(P.ret);
-    std::printf("return |FDPI %.3f - FPI %.3f| = %.3f <= 10 %% of |FPI| = %.3f: %s\n", D.ret, P.ret, dr, tol,
-                yes_no(dr <= tol));
-    jv.push_back({{"check", "return within 10 % of FPI's"}, {"value", dr}, {"tolerance", tol}, {"met", dr <= tol}});
+    const Spread s3 = spread(D.ret, D.ret_sd, D.n, P.ret, P.ret_sd, P.n);
+    std::printf("return |FDPI %.3f - FPI %.3f| = %.3f <= 10 %% of |FPI| = %.3f: %s; %s\n", D.ret, P.ret, dr, tol,
+                yes_no(dr <= tol), s3.text().c_str());
+    jv.push_back({{"check", "return within 10 % of FPI's"}, {"value", dr}, {"tolerance", tol}, {"met", dr <= tol},
+                  {"spread", spread_json(s3)}});
     je["verdict"] = jv;
     jout["envs"][env] = je;
   }
