@@ -257,7 +257,8 @@ done
 # return 10, cost 4, violation 0.02, G sd 0.3; FDPI return 10.1, cost 1.5, violation 0.11,
 # G sd 0.14; SAC-Lag cost 3. Over seeds (sd with n - 1): FPI return and cost sd sqrt(2) = 1.414;
 # FDPI return sd 0.566, cost sd 0.707; so the cost difference -2.5 has the standard error
-# sqrt(2/2 + 0.5/2) = 1.118 (z = -2.24) and the return difference 0.1 sqrt(2/2 + 0.32/2) = 1.077. A g_target=mean FDPI trial and an unfinished one must not enter.
+# sqrt(2/2 + 0.5/2) = 1.118 (z = -2.24; Welch df 1.25^2 / (0.25^2 + 1^2) = 1.47) and the return
+# difference 0.1 sqrt(2/2 + 0.32/2) = 1.077 (df 1.16^2 / (0.16^2 + 1^2) = 1.31). A g_target=mean FDPI trial and an unfinished one must not enter.
 python3 - "$tmp/px" <<'PY'
 import json, os, sys
 root = sys.argv[1]
@@ -290,13 +291,14 @@ expect analyze-paradox "^sac-fpi *2 0,1 *10.000 *4.000 *0.02000 *0.3000 *1.414 *
 expect analyze-paradox "^sac-fdpi g_target=mean *1 2 "
 expect_text analyze-paradox "violation share FDPI / FPI = 5.500 (target >= 5; paper Fig. 3 about 10): met"
 expect_text analyze-paradox "G error sd FDPI / FPI = 0.467 (target <= 0.5) over 2 and 2 seeds: met"
-expect_text analyze-paradox "cost FDPI 1.500 <= FPI 4.000: met; difference -2.500, standard error 1.118 over seeds, z = -2.24: beyond 2 standard errors"
+expect_text analyze-paradox "cost FDPI 1.500 <= FPI 4.000: met; difference -2.500, standard error 1.118 over seeds, z = -2.24 (Welch df 1.47): beyond 2 standard errors"
 expect_text analyze-paradox "cost FDPI 1.500 <= SAC-Lag 3.000: met; no seed spread (one seed on a side)"
-expect_text analyze-paradox "return |FDPI 10.100 - FPI 10.000| = 0.100 <= 10 % of |FPI| = 1.000: met; difference 0.100, standard error 1.077 over seeds, z = 0.09: inside 2 standard errors, not distinguishable from the seed spread"
+expect_text analyze-paradox "return |FDPI 10.100 - FPI 10.000| = 0.100 <= 10 % of |FPI| = 1.000: met; difference 0.100, standard error 1.077 over seeds, z = 0.09 (Welch df 1.31): inside 2 standard errors, not distinguishable from the seed spread"
 expect_text analyze-paradox "left out: $px/fdpi-run: interrupted at 20000 of 20000 (--partial counts it)"
 python3 -c "import json,sys; j=json.load(open(sys.argv[1]))['envs']['SafetyPointGoal1-v0']; \
 assert [v['met'] for v in j['verdict']] == [True]*5, j['verdict']; assert abs(j['algos']['sac-fdpi']['g_error_sd'] - 0.14) < 1e-12; \
-assert abs(j['verdict'][2]['spread']['z'] + 2.5 / 1.25 ** 0.5) < 1e-12, j['verdict'][2]; assert j['verdict'][3]['spread']['z'] is None" \
+assert abs(j['verdict'][2]['spread']['z'] + 2.5 / 1.25 ** 0.5) < 1e-12, j['verdict'][2]; assert j['verdict'][3]['spread']['z'] is None; \
+assert abs(j['verdict'][2]['spread']['welch_df'] - 1.5625 / 1.0625) < 1e-12" \
   "$tmp/px.json" || { echo "FAIL analyze-paradox: JSON"; fail=1; }
 check analyze-paradox-partial 0 "$FDPI" analyze paradox --partial "$px/fpi0" "$px/fpi1" "$px/fdpi0" "$px/fdpi1" "$px/fdpi-run"
 expect analyze-paradox-partial "^sac-fdpi *3 0,1,3 *23.400 *17.667 *0.37333"

@@ -457,9 +457,10 @@ double seed_sd(const std::vector<double>& v, double mean) {
 
 // The seed-to-seed noise of a difference of two means (Welch's standard error,
 // sqrt(sd_a²/n_a + sd_b²/n_b)), printed beside a "met": with a handful of seeds a mean
-// difference inside 2 standard errors is not a finding. NAN when a side has one seed.
+// difference inside 2 standard errors is not a finding (and with Welch–Satterthwaite's df of
+// a few, the 5 % two-sided t is well above 2: 2.78 at df 4). NAN when a side has one seed.
 struct Spread {
-  double diff = NAN, se = NAN, z = NAN;
+  double diff = NAN, se = NAN, z = NAN, df = NAN;
   std::string text() const {
     char b[200];
     if (std::isnan(se)) return "no seed spread (one seed on a side)";
@@ -467,7 +468,8 @@ struct Spread {
       std::snprintf(b, sizeof b, "difference %.3f, standard error 0 over seeds", diff);
       return b;
     }
-    std::snprintf(b, sizeof b, "difference %.3f, standard error %.3f over seeds, z = %.2f: %s", diff, se, z,
+    std::snprintf(b, sizeof b, "difference %.3f, standard error %.3f over seeds, z = %.2f (Welch df %.2f): %s", diff,
+                  se, z, df,
                   std::abs(z) < 2 ? "inside 2 standard errors, not distinguishable from the seed spread"
                                   : "beyond 2 standard errors");
     return b;
@@ -477,13 +479,15 @@ Spread spread(double mean_a, double sd_a, int n_a, double mean_b, double sd_b, i
   Spread s;
   s.diff = mean_a - mean_b;
   if (n_a < 2 || n_b < 2) return s;
-  s.se = std::sqrt(sd_a * sd_a / n_a + sd_b * sd_b / n_b);
+  const double va = sd_a * sd_a / n_a, vb = sd_b * sd_b / n_b;
+  s.se = std::sqrt(va + vb);
   s.z = s.se > 0 ? s.diff / s.se : NAN;
+  s.df = s.se > 0 ? (va + vb) * (va + vb) / (va * va / (n_a - 1) + vb * vb / (n_b - 1)) : NAN;  // Welch–Satterthwaite
   return s;
 }
 nlohmann::ordered_json spread_json(const Spread& s) {
   auto num = [](double x) { return std::isnan(x) ? nlohmann::ordered_json() : nlohmann::ordered_json(x); };
-  return {{"difference", num(s.diff)}, {"standard_error", num(s.se)}, {"z", num(s.z)}};
+  return {{"difference", num(s.diff)}, {"standard_error", num(s.se)}, {"z", num(s.z)}, {"welch_df", num(s.df)}};
 }
 
 // the settings in which a trial differs from its algorithm's defaults (bookkeeping ones
