@@ -258,7 +258,9 @@ done
 # G sd 0.14; SAC-Lag cost 3. Over seeds (sd with n - 1): FPI return and cost sd sqrt(2) = 1.414;
 # FDPI return sd 0.566, cost sd 0.707; so the cost difference -2.5 has the standard error
 # sqrt(2/2 + 0.5/2) = 1.118 (z = -2.24; Welch df 1.25^2 / (0.25^2 + 1^2) = 1.47) and the return
-# difference 0.1 sqrt(2/2 + 0.32/2) = 1.077 (df 1.16^2 / (0.16^2 + 1^2) = 1.31). A g_target=mean FDPI trial and an unfinished one must not enter.
+# difference 0.1 sqrt(2/2 + 0.32/2) = 1.077 (df 1.16^2 / (0.16^2 + 1^2) = 1.31). A g_target=mean
+# FDPI trial and an unfinished one must not enter. fpi2 / fdpi2 repeat fpi1 / fdpi1 under seed 2:
+# the pairs (fpi1, fpi2) and (fdpi1, fdpi2) have no spread at all (the zero-standard-error line).
 python3 - "$tmp/px" <<'PY'
 import json, os, sys
 root = sys.argv[1]
@@ -283,6 +285,8 @@ trial("fdpi1", "sac-fdpi", 1, [9.7, 9.7], [1, 1], [0.10, 0.10], 0.18)
 trial("fdpi-mean", "sac-fdpi", 2, [50, 50], [50, 50], [0.9, 0.9], 0.9, {"g_target": 1.0})
 trial("fdpi-run", "sac-fdpi", 3, [50, 50], [50, 50], [0.9, 0.9], 0.9, status="running")
 trial("lag0", "sac-lag", 0, [20, 20], [3, 3], [0.05, 0.05])
+trial("fpi2", "sac-fpi", 2, [9, 9], [3, 3], [0.02, 0.02], 0.4)
+trial("fdpi2", "sac-fdpi", 2, [9.7, 9.7], [1, 1], [0.10, 0.10], 0.18)
 PY
 px="$tmp/px"
 check analyze-paradox 0 "$FDPI" analyze paradox "$px/fpi0" "$px/fpi1" "$px/fdpi0" "$px/fdpi1" "$px/fdpi-mean" "$px/fdpi-run" "$px/lag0" --json "$tmp/px.json"
@@ -300,6 +304,9 @@ assert [v['met'] for v in j['verdict']] == [True]*5, j['verdict']; assert abs(j[
 assert abs(j['verdict'][2]['spread']['z'] + 2.5 / 1.25 ** 0.5) < 1e-12, j['verdict'][2]; assert j['verdict'][3]['spread']['z'] is None; \
 assert abs(j['verdict'][2]['spread']['welch_df'] - 1.5625 / 1.0625) < 1e-12" \
   "$tmp/px.json" || { echo "FAIL analyze-paradox: JSON"; fail=1; }
+check analyze-paradox-nospread 0 "$FDPI" analyze paradox "$px/fpi1" "$px/fpi2" "$px/fdpi1" "$px/fdpi2"
+expect_text analyze-paradox-nospread "cost FDPI 1.000 <= FPI 3.000: met; difference -2.000, standard error 0 over seeds"
+expect analyze-paradox-nospread "^sac-fpi *2 1,2 *9.000 *3.000 *0.02000 *0.4000 *0.000 *0.000 20000$"
 check analyze-paradox-partial 0 "$FDPI" analyze paradox --partial "$px/fpi0" "$px/fpi1" "$px/fdpi0" "$px/fdpi1" "$px/fdpi-run"
 expect analyze-paradox-partial "^sac-fdpi *3 0,1,3 *23.400 *17.667 *0.37333"
 check analyze-paradox-none 2 "$FDPI" analyze paradox; expect analyze-paradox-none "name the run folders"

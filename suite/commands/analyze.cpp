@@ -440,12 +440,18 @@ struct ParadoxRun {
 
 struct ParadoxMean {
   int n = 0, n_viol = 0, n_gsd = 0;
-  double ret = 0, cost = 0, viol = 0, gsd = 0;
-  double ret_sd = NAN, cost_sd = NAN;     // sample sd over seeds (n − 1); NAN with one seed
-  std::vector<double> rets, costs;        // the per-seed scores
+  double ret = 0, cost = 0, viol = 0, gsd = 0;  // means over seeds
+  double ret_sd = NAN, cost_sd = NAN;            // sample sd over seeds (n − 1); NAN with one seed
+  std::vector<double> rets, costs;               // the per-seed scores
   std::vector<uint64_t> seeds;
   std::set<long> budgets;
 };
+
+double mean_of(const std::vector<double>& v) {
+  double t = 0;
+  for (double x : v) t += x;
+  return t / double(v.size());
+}
 
 // sample standard deviation (n − 1) of per-seed scores about their mean; NAN below two seeds
 double seed_sd(const std::vector<double>& v, double mean) {
@@ -454,6 +460,9 @@ double seed_sd(const std::vector<double>& v, double mean) {
   for (double x : v) ss += (x - mean) * (x - mean);
   return std::sqrt(ss / double(v.size() - 1));
 }
+
+// a number for the JSON, null where it is undefined (NAN)
+nlohmann::ordered_json num_or_null(double x) { return std::isnan(x) ? nlohmann::ordered_json() : nlohmann::ordered_json(x); }
 
 // The seed-to-seed noise of a difference of two means (Welch's standard error,
 // sqrt(sd_a²/n_a + sd_b²/n_b)), printed beside a "met": with a handful of seeds a mean
@@ -486,8 +495,8 @@ Spread spread(double mean_a, double sd_a, int n_a, double mean_b, double sd_b, i
   return s;
 }
 nlohmann::ordered_json spread_json(const Spread& s) {
-  auto num = [](double x) { return std::isnan(x) ? nlohmann::ordered_json() : nlohmann::ordered_json(x); };
-  return {{"difference", num(s.diff)}, {"standard_error", num(s.se)}, {"z", num(s.z)}, {"welch_df", num(s.df)}};
+  return {{"difference", num_or_null(s.diff)}, {"standard_error", num_or_null(s.se)}, {"z", num_or_null(s.z)},
+          {"welch_df", num_or_null(s.df)}};
 }
 
 // the settings in which a trial differs from its algorithm's defaults (bookkeeping ones
@@ -601,8 +610,6 @@ int paradox(const std::vector<std::string>& argv) {
     }
     ParadoxMean& m = by[r.env][r.variant.empty() ? r.algo : r.algo + " " + r.variant];
     ++m.n;
-    m.ret += r.ret;
-    m.cost += r.cost;
     m.rets.push_back(r.ret);
     m.costs.push_back(r.cost);
     if (!std::isnan(r.viol)) {
@@ -618,8 +625,8 @@ int paradox(const std::vector<std::string>& argv) {
   }
   for (auto& [env, algos] : by)
     for (auto& [a, m] : algos) {
-      m.ret /= m.n;
-      m.cost /= m.n;
+      m.ret = mean_of(m.rets);
+      m.cost = mean_of(m.costs);
       m.ret_sd = seed_sd(m.rets, m.ret);
       m.cost_sd = seed_sd(m.costs, m.cost);
       m.viol = m.n_viol ? m.viol / m.n_viol : NAN;
@@ -646,8 +653,7 @@ int paradox(const std::vector<std::string>& argv) {
                   m.cost, m.viol, m.gsd, m.ret_sd, m.cost_sd, bl.c_str());
       je["algos"][a] = {{"seeds", m.seeds}, {"steps", std::vector<long>(m.budgets.begin(), m.budgets.end())},
                         {"return", m.ret}, {"cost", m.cost},
-                        {"return_sd_over_seeds", std::isnan(m.ret_sd) ? nlohmann::ordered_json() : nlohmann::ordered_json(m.ret_sd)},
-                        {"cost_sd_over_seeds", std::isnan(m.cost_sd) ? nlohmann::ordered_json() : nlohmann::ordered_json(m.cost_sd)},
+                        {"return_sd_over_seeds", num_or_null(m.ret_sd)}, {"cost_sd_over_seeds", num_or_null(m.cost_sd)},
                         {"violation_share", m.n_viol ? nlohmann::ordered_json(m.viol) : nlohmann::ordered_json()},
                         {"g_error_sd", m.n_gsd ? nlohmann::ordered_json(m.gsd) : nlohmann::ordered_json()},
                         {"g_error_sd_seeds", m.n_gsd}};
