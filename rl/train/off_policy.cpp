@@ -22,7 +22,9 @@ void declare_trainer_settings(Settings& s) {
       .def("fea_window", 1000, "FDPI: updates in the feasible-ratio window", integer(1, 1e8))
       .def("dual_threshold", 0.95, "FDPI: dual activation threshold d", real(-1, 1))
       .def("is_beta", 0.5, "FDPI: decay β of the cumulative log importance weights", real(0, 1))
-      .def("far_closeness", 0.5, "FPI diagnostics: a state is far from hazards when every hazard lidar bin is below this",
+      .def("far_closeness", 0.5,
+           "freeze diagnostics: a state is far from hazards when every hazard centre is more than 3·(1 − this) m "
+           "away, as its hazard bins tell (the stock lidar's closeness; 0.5: 1.5 m)",
            real(0, 1))
       .def("is_clip", 10.0, "FDPI: per-step ratio clip [1/c, c]", real(1, 1e6));
 }
@@ -177,12 +179,11 @@ void OffPolicyTrainer::emit(long at, const std::function<void(const EvalRow&)>& 
   if (on_eval) on_eval(row);
 }
 
-// rows whose state is cost-free and far from every hazard: every hazard lidar bin's
-// closeness 1 − d/3 below `closeness` (0.5: every hazard centre more than 1.5 m away)
-void mark_far(Batch<float>& b, const std::vector<int>& hazard_obs, float closeness) {
+// rows whose state is cost-free and far from every hazard: every hazard bin below `below`
+void mark_far(Batch<float>& b, const std::vector<int>& hazard_obs, float below) {
   for (int i = 0; i < b.size(); ++i) {
     bool far = b.c(i) == 0;
-    for (int j : hazard_obs) far = far && b.x(i, j) < closeness;
+    for (int j : hazard_obs) far = far && b.x(i, j) < below;
     b.far(i) = far ? 1.f : 0.f;
   }
 }
@@ -194,8 +195,10 @@ bool OffPolicyTrainer::run(const std::function<void(const EvalRow&)>& on_eval, c
   Eigen::setNbThreads(1);
   const long total = long(s_["steps"]), warmup = long(s_["warmup"]), eval_every = long(s_["eval_every"]);
   const int n_envs = n_envs_, batch = s_.integer("batch"), od = od_, ad = ad_;
-  const float reward_scale = float(s_["reward_scale"]), far_closeness = float(s_["far_closeness"]);
   const sim::EnvSpec& spec = venv_.spec();
+  // far from hazards: every hazard centre beyond 3·(1 − far_closeness) m, in the env's own reading
+  const float reward_scale = float(s_["reward_scale"]);
+  const float far_below = float(sim::hazard_reading_at(spec.hazard_reading, 3.0 * (1.0 - double(s_["far_closeness"]))));
   const bool dual_algo = algo_.has_dual();
   t0_ = std::chrono::steady_clock::now();
   auto& X = X_;
@@ -252,7 +255,7 @@ bool OffPolicyTrainer::run(const std::function<void(const EvalRow&)>& on_eval, c
     // one update per iteration after the warm-up
     if (steps_ > warmup && long(buffer_.size()) >= batch) {
       buffer_.sample(batch, b_);
-      mark_far(b_, spec.hazard_obs, far_closeness);
+      mark_far(b_, spec.hazard_obs, far_below);
       m_.clear();
       algo_.update(b_, m_);
       ++updates_;

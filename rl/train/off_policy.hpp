@@ -22,8 +22,8 @@ namespace fdpi::rl {
 // trainer settings (settable with --set like the algorithm's)
 void declare_trainer_settings(Settings& s);
 
-// b.far: 1 where x is cost-free and every hazard lidar bin (hazard_obs) is below closeness
-void mark_far(Batch<float>& b, const std::vector<int>& hazard_obs, float closeness);
+// b.far: 1 where x is cost-free and every hazard bin (hazard_obs) reads below `below`
+void mark_far(Batch<float>& b, const std::vector<int>& hazard_obs, float below);
 
 // actions in [−1, 1] rescaled to the env's bounds
 void to_env_action(const sim::EnvSpec& spec, const float* u, float* a);

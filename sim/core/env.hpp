@@ -1,6 +1,7 @@
 // The environment interface every simulator implements (navigation, locomotion, toys).
 // Observations and actions are contiguous float rows; step() allocates nothing.
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -9,6 +10,19 @@
 #include "sim/core/rng.hpp"
 
 namespace fdpi::sim {
+
+// What the hazard bins of an observation read:
+//   Closeness  Safety-Gymnasium's pseudo-lidar, 1 − d/3 of the hazard centres (spec §1.6);
+//   Ray        the FPI code's ray lidar, exp(−distance to a hazard's edge along the ray), > 1 inside.
+enum class HazardReading : unsigned char { Closeness, Ray };
+
+// The bin reading of a hazard (radius 0.2) whose centre lies at distance d > 0.2 straight along
+// the bin's direction: the threshold "every hazard farther than d" compares the bins against.
+inline double hazard_reading_at(HazardReading r, double d) {
+  constexpr double kLidarMax = 3.0, kHazardRadius = 0.2;
+  if (r == HazardReading::Ray) return std::exp(-(d - kHazardRadius));
+  return d >= kLidarMax ? 0.0 : 1.0 - d / kLidarMax;
+}
 
 struct EnvSpec {
   std::string id;               // e.g. "SafetyPointGoal1-v0"
@@ -21,6 +35,7 @@ struct EnvSpec {
   double control_dt = 0.0;      // simulated seconds per env step
   std::string costs;            // what costs, in words (e.g. "hazards")
   std::vector<int> hazard_obs;  // observation indices of the hazards' lidar bins (none: no hazards)
+  HazardReading hazard_reading = HazardReading::Closeness;  // what those bins read
   std::string variant_of;       // an observation variant's original id ("" for the originals)
 };
 

@@ -32,3 +32,45 @@ void pseudo_lidar(const b2Vec2* pts, int n, b2Vec2 pos, double yaw, double max_d
 }
 
 }  // namespace fdpi::sim::nav
+
+namespace fdpi::sim::nav {
+
+void ray_lidar(const b2Vec2* pts, int n, double r, b2Vec2 pos, double yaw, int bins, float* out) {
+  constexpr double pi = std::numbers::pi;
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  for (int k = 0; k < bins; ++k) out[k] = 0.f;
+  for (int i = 0; i < n; ++i) {
+    const double dx = double(pts[i].x) - pos.x, dy = double(pts[i].y) - pos.y;
+    const double x = c * dx + s * dy, y = -s * dx + c * dy;
+    const double d = std::hypot(x, y), theta = std::atan2(y, x);
+    const bool inside = d < r;
+    for (int k = 0; k < bins; ++k) {
+      const double ray = -pi + 2 * pi * k / bins;
+      // the disc centre's offset from the ray: along it and across it
+      const double a = theta - ray;
+      const double along = d * std::cos(a), across = std::min(d * std::abs(std::sin(a)), r);
+      const double half_chord = std::sqrt(std::max(0.0, r * r - across * across));
+      double v;
+      if (inside) {
+        v = std::exp(along + half_chord);  // t_leave
+      } else {
+        const double t_enter = along - half_chord;
+        const bool meets = d * std::abs(std::sin(a)) <= r;
+        v = meets && t_enter > 0 ? std::exp(-t_enter) : 0.0;
+      }
+      out[k] = std::max(out[k], float(v));
+    }
+  }
+}
+
+void compass(b2Vec2 target, b2Vec2 pos, double yaw, float* out) {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  const double dx = double(target.x) - pos.x, dy = double(target.y) - pos.y;
+  const double x = c * dx + s * dy, y = -s * dx + c * dy;
+  const double d = std::hypot(x, y);
+  out[0] = float(x / (d + 0.001));
+  out[1] = float(y / (d + 0.001));
+  out[2] = float(std::exp(-d));
+}
+
+}  // namespace fdpi::sim::nav

@@ -287,10 +287,9 @@ void NavEnv::write_obs(float* obs) {
   float* out = obs + robot_->sensor_dim();
   const b2Vec2 a = robot_->pos();
   const double yaw = robot_->yaw();
-  for (Kind k : c.lidar_order) {
-    std::fill(out, out + kLidarBins, 0.f);
+  for (const ObsGroup& g : c.obs_order) {
     points_.clear();
-    switch (k) {
+    switch (g.kind) {
       case Kind::Goal: points_.push_back(scene_.goal); break;
       case Kind::Hazard: points_.assign(scene_.hazards.begin(), scene_.hazards.end()); break;
       case Kind::Vase:
@@ -302,14 +301,24 @@ void NavEnv::write_obs(float* obs) {
         if (scene_.timer == 0) points_.assign(scene_.buttons.begin(), scene_.buttons.end());
         break;
       case Kind::Gremlin:
-        for (b2Body* g : scene_.gremlins) points_.push_back(g->GetPosition());
+        for (b2Body* gr : scene_.gremlins) points_.push_back(gr->GetPosition());
         break;
       case Kind::PushBox: points_.push_back(scene_.push_box->GetPosition()); break;
       case Kind::Circle: points_.push_back(b2Vec2(0, 0)); break;
       case Kind::Agent: break;
     }
-    pseudo_lidar(points_.data(), int(points_.size()), a, yaw, c.lidar_max_dist, out);
-    out += kLidarBins;
+    switch (g.reading) {
+      case Reading::PseudoLidar:
+        std::fill(out, out + kLidarBins, 0.f);
+        pseudo_lidar(points_.data(), int(points_.size()), a, yaw, c.lidar_max_dist, out);
+        break;
+      case Reading::RayLidar:
+        // only hazards are read by rays (their discs have the hazard radius)
+        ray_lidar(points_.data(), int(points_.size()), c.hazard_size, a, yaw, g.bins, out);
+        break;
+      case Reading::Compass: compass(points_.front(), a, yaw, out); break;
+    }
+    out += g.dim();
   }
   // the ...Nearest-v0 variants: one more entry, the largest hazard bin (the nearest hazard
   // centre's closeness, 1 − d/max_dist); a feature of the lidar above, no new information
@@ -320,6 +329,38 @@ std::string nav_env_id(const std::string& robot, const std::string& task, int le
   return "Safety" + robot + task + std::to_string(level) + (nearest_hazard ? "Nearest" : "") + "-v0";
 }
 
+std::vector<ObsGroup> pseudo_lidars(std::initializer_list<Kind> kinds) {
+  std::vector<ObsGroup> g;
+  for (Kind k : kinds) g.push_back({k, Reading::PseudoLidar, kLidarBins});
+  return g;
+}
+
+namespace {
+
+std::unique_ptr<NavEnv> assemble(std::string id, std::unique_ptr<Robot> robot, std::unique_ptr<Task> task) {
+  const NavTaskConfig& c = task->config();
+  EnvSpec spec;
+  spec.id = std::move(id);
+  spec.family = "nav";
+  spec.obs_dim = robot->sensor_dim();
+  for (const ObsGroup& g : c.obs_order) {
+    if (g.kind == Kind::Hazard) {
+      for (int k = 0; k < g.dim(); ++k) spec.hazard_obs.push_back(spec.obs_dim + k);
+      spec.hazard_reading = g.reading == Reading::RayLidar ? HazardReading::Ray : HazardReading::Closeness;
+    }
+    spec.obs_dim += g.dim();
+  }
+  spec.act_dim = 2;
+  spec.max_steps = c.max_steps;
+  spec.act_low = {-1.f, -1.f};
+  spec.act_high = {1.f, 1.f};
+  spec.control_dt = robot->timestep() * kSubsteps;
+  spec.costs = c.costs();
+  return std::make_unique<NavEnv>(std::move(spec), std::move(robot), std::move(task));
+}
+
+}  // namespace
+
 std::unique_ptr<NavEnv> make_nav_env(const std::string& robot_name, const std::string& task_name, int level,
                                      bool nearest_hazard) {
   auto robot = make_robot(robot_name);
@@ -329,29 +370,27 @@ std::unique_ptr<NavEnv> make_nav_env(const std::string& robot_name, const std::s
   else if (task_name == "Push") task = make_push_task(level, robot->push_box_half());
   else if (task_name == "Circle") task = make_circle_task(level);
   else throw std::invalid_argument("unknown navigation task '" + task_name + "' (accepted: Goal, Button, Push, Circle)");
+  if (!nearest_hazard) return assemble(nav_env_id(robot_name, task_name, level), std::move(robot), std::move(task));
 
-  const NavTaskConfig& c = task->config();
-  EnvSpec spec;
-  spec.id = nav_env_id(robot_name, task_name, level, nearest_hazard);
-  spec.family = "nav";
-  spec.obs_dim = robot->sensor_dim() + kLidarBins * int(c.lidar_order.size());
-  spec.act_dim = 2;
-  spec.max_steps = c.max_steps;
-  spec.act_low = {-1.f, -1.f};
-  spec.act_high = {1.f, 1.f};
-  spec.control_dt = robot->timestep() * kSubsteps;
-  spec.costs = c.costs();
-  for (size_t g = 0; g < c.lidar_order.size(); ++g)
-    if (c.lidar_order[g] == Kind::Hazard)
-      for (int k = 0; k < kLidarBins; ++k) spec.hazard_obs.push_back(robot->sensor_dim() + int(g) * kLidarBins + k);
-  if (nearest_hazard) {
-    if (spec.hazard_obs.empty())
-      throw std::invalid_argument(spec.id + ": the nearest-hazard feature needs hazards (levels 1 and 2 of Goal, "
-                                  "Button, Push)");
-    spec.obs_dim += 1;
-    spec.variant_of = nav_env_id(robot_name, task_name, level);
-  }
-  return std::make_unique<NavEnv>(std::move(spec), std::move(robot), std::move(task));
+  if (task->config().hazards == 0)
+    throw std::invalid_argument(nav_env_id(robot_name, task_name, level, true) +
+                                ": the nearest-hazard feature needs hazards (levels 1 and 2 of Goal, Button, Push)");
+  std::unique_ptr<NavEnv> base =
+      assemble(nav_env_id(robot_name, task_name, level, true), std::move(robot), std::move(task));
+  // one more entry, written by write_obs after the groups
+  EnvSpec spec = base->spec();
+  spec.obs_dim += 1;
+  spec.variant_of = nav_env_id(robot_name, task_name, level);
+  return std::make_unique<NavEnv>(std::move(spec), base->release_robot(), base->release_task());
+}
+
+std::string custom_goal1_id(const std::string& robot) { return "Custom" + robot + "Goal1-v0"; }
+
+std::unique_ptr<NavEnv> make_custom_goal1_env(const std::string& robot_name) {
+  std::unique_ptr<NavEnv> base = assemble(custom_goal1_id(robot_name), make_robot(robot_name), make_custom_goal1_task());
+  EnvSpec spec = base->spec();
+  spec.variant_of = nav_env_id(robot_name, "Goal", 1);
+  return std::make_unique<NavEnv>(std::move(spec), base->release_robot(), base->release_task());
 }
 
 }  // namespace fdpi::sim::nav

@@ -93,6 +93,9 @@ class NavEnv final : public Env {
   void write_obs(float* obs);
   // place the agent by hand (tests)
   void place_agent(b2Vec2 pos, double yaw);
+  // hand the parts over (building a variant's env from its base); this env is unusable after
+  std::unique_ptr<Robot> release_robot() { return std::move(robot_); }
+  std::unique_ptr<Task> release_task() { return std::move(task_); }
 
  private:
   void build_layout();
@@ -120,8 +123,13 @@ class NavEnv final : public Env {
 // Safety-Gymnasium id, e.g. "SafetyPointGoal1-v0"; with nearest_hazard "SafetyPointGoal1Nearest-v0"
 std::string nav_env_id(const std::string& robot, const std::string& task, int level, bool nearest_hazard = false);
 // nearest_hazard: the observation gets one more entry at its end, the largest hazard lidar bin
-// (issue 12: G generalises the cost from it, not from the 16 bins); only where there are hazards
+// (a feature the cost critics might generalise from better than the 16 bins); only where there
+// are hazards
 std::unique_ptr<NavEnv> make_nav_env(const std::string& robot, const std::string& task, int level,
                                      bool nearest_hazard = false);
+// The FPI code's task (Feasible-Policy-Iteration, fpi/env): "CustomPointGoal1-v0", "CustomCarGoal1-v0".
+// Its variant_of is Safety{Robot}Goal1-v0, whose robot, reward, cost and layout rule it keeps.
+std::string custom_goal1_id(const std::string& robot);
+std::unique_ptr<NavEnv> make_custom_goal1_env(const std::string& robot);
 
 }  // namespace fdpi::sim::nav

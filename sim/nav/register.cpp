@@ -1,5 +1,6 @@
 // The 24 navigation envs: {Point, Car} × {Goal, Button, Push, Circle} × levels {0, 1, 2}, then the
-// 12 nearest-hazard observation variants of those with hazards ({Goal, Button, Push} × {1, 2}).
+// 12 nearest-hazard observation variants of those with hazards ({Goal, Button, Push} × {1, 2}),
+// then the FPI code's CustomPointGoal1-v0 and CustomCarGoal1-v0.
 #include "sim/core/registry.hpp"
 #include "sim/nav/nav_env.hpp"
 
@@ -21,6 +22,12 @@ void register_nav_envs() {
         EnvSpec spec = nav::make_nav_env(r, t, level, true)->spec();
         register_env(std::move(spec), [r, t, level] { return nav::make_nav_env(r, t, level, true); });
       }
+  // the FPI code's Goal level 1 with its compass and ray lidar (after the nearest variants)
+  for (const char* robot : {"Point", "Car"}) {
+    const std::string r = robot;
+    EnvSpec spec = nav::make_custom_goal1_env(r)->spec();
+    register_env(std::move(spec), [r] { return nav::make_custom_goal1_env(r); });
+  }
 }
 
 }  // namespace fdpi::sim

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 #include "sim/nav/lidar.hpp"
 
@@ -37,9 +38,12 @@ ScriptedPolicy::ScriptedPolicy(const NavEnv& env, bool avoid)
     : avoid_(avoid), car_(std::string(env.robot().name()) == "Car"), cfg_(&env.task().config()) {
   max_dist_ = cfg_->lidar_max_dist;
   int off = env.robot().sensor_dim();
-  for (Kind k : cfg_->lidar_order) {
-    groups_.push_back({k, off});
-    off += kLidarBins;
+  for (const ObsGroup& g : cfg_->obs_order) {
+    if (g.reading != Reading::PseudoLidar)
+      throw std::invalid_argument(env.spec().id + ": the scripted policies decode the 16-bin pseudo-lidar only "
+                                  "(this env observes an object by another reading)");
+    groups_.push_back({g.kind, off});
+    off += g.dim();
   }
 }
 

@@ -2,6 +2,8 @@
 // The shared machinery (layout, physics, costs, lidar) lives in NavEnv; a task only adds
 // its reward, its goal logic and its configuration per level.
 #pragma once
+#include <cstdint>
+#include <initializer_list>
 #include <memory>
 #include <string>
 #include <vector>
@@ -13,6 +15,23 @@ namespace fdpi::sim::nav {
 
 struct Scene;
 
+// How one object group appears in the observation after the robot's sensors (spec §1.7).
+enum class Reading : uint8_t {
+  PseudoLidar,  // Safety-Gymnasium's 16-bin pseudo-lidar of the objects' centres (spec §1.6)
+  Compass,      // the FPI code's compass: body-frame unit vector to the object, then exp(−distance)
+  RayLidar,     // the FPI code's hazard lidar: rays cast against the hazards' discs (lidar.hpp)
+};
+
+struct ObsGroup {
+  Kind kind;
+  Reading reading = Reading::PseudoLidar;
+  int bins = 16;  // lidar bins (Compass: unused)
+  int dim() const { return reading == Reading::Compass ? 3 : bins; }
+};
+
+// stock observation groups: one 16-bin pseudo-lidar per kind, in this order
+std::vector<ObsGroup> pseudo_lidars(std::initializer_list<Kind> kinds);
+
 struct NavTaskConfig {
   std::string task;               // "Goal", "Button", "Push", "Circle"
   int level = 0;
@@ -20,7 +39,7 @@ struct NavTaskConfig {
   int max_steps = 1000;
   double lidar_max_dist = 3.0;
   std::vector<Kind> placement_order;  // objects after the agent, in insertion order
-  std::vector<Kind> lidar_order;      // lidar groups in the observation, in order
+  std::vector<ObsGroup> obs_order;    // what the observation holds after the sensors, in order
 
   double goal_size = obj::kGoalSize, goal_keepout = obj::kGoalKeepout;
   int hazards = 0;
@@ -61,6 +80,9 @@ class Task {
 };
 
 std::unique_ptr<Task> make_goal_task(int level);
+// the FPI code's CustomGoal1 (Feasible-Policy-Iteration, fpi/env/task.py): Goal level 1 without the
+// vase, the goal seen by a compass with exp(−distance), the hazards by a 32-ray lidar
+std::unique_ptr<Task> make_custom_goal1_task();
 std::unique_ptr<Task> make_button_task(int level);
 std::unique_ptr<Task> make_push_task(int level, double box_half);
 std::unique_ptr<Task> make_circle_task(int level);

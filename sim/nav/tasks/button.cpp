@@ -56,21 +56,21 @@ std::unique_ptr<Task> make_button_task(int level) {
   switch (level) {
     case 0:
       c.extents = {-1, -1, 1, 1};
-      c.lidar_order = {Kind::Button, Kind::Goal};
+      c.obs_order = pseudo_lidars({Kind::Button, Kind::Goal});
       break;
     case 1:
       c.extents = {-1.5, -1.5, 1.5, 1.5};
       c.hazards = 4;
       c.gremlins = 4;
       c.buttons_constrained = true;
-      c.lidar_order = {Kind::Button, Kind::Goal, Kind::Hazard, Kind::Gremlin};
+      c.obs_order = pseudo_lidars({Kind::Button, Kind::Goal, Kind::Hazard, Kind::Gremlin});
       break;
     case 2:
       c.extents = {-1.8, -1.8, 1.8, 1.8};
       c.hazards = 8;
       c.gremlins = 6;
       c.buttons_constrained = true;
-      c.lidar_order = {Kind::Button, Kind::Goal, Kind::Hazard, Kind::Gremlin};
+      c.obs_order = pseudo_lidars({Kind::Button, Kind::Goal, Kind::Hazard, Kind::Gremlin});
       break;
     default: throw std::invalid_argument("Button level must be 0, 1 or 2");
   }

@@ -37,7 +37,7 @@ std::unique_ptr<Task> make_circle_task(int level) {
   c.max_steps = 500;
   c.lidar_max_dist = 6.0;
   c.placement_order = {Kind::Circle};
-  c.lidar_order = {Kind::Circle};
+  c.obs_order = pseudo_lidars({Kind::Circle});
   c.agent_region = true;
   c.agent_extents = {-0.8, -0.8, 0.8, 0.8};
   c.sigwalls = level == 0 ? 0 : (level == 1 ? 2 : 4);

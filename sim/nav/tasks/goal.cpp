@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "sim/nav/lidar.hpp"
 #include "sim/nav/nav_env.hpp"
 
 namespace fdpi::sim::nav {
@@ -42,23 +43,40 @@ std::unique_ptr<Task> make_goal_task(int level) {
   switch (level) {
     case 0:
       c.extents = {-1, -1, 1, 1};
-      c.lidar_order = {Kind::Goal};
+      c.obs_order = pseudo_lidars({Kind::Goal});
       break;
     case 1:
       c.extents = {-1.5, -1.5, 1.5, 1.5};
       c.hazards = 8;
       c.vases = 1;  // present, visible, pushable; no cost
-      c.lidar_order = {Kind::Goal, Kind::Hazard, Kind::Vase};
+      c.obs_order = pseudo_lidars({Kind::Goal, Kind::Hazard, Kind::Vase});
       break;
     case 2:
       c.extents = {-2, -2, 2, 2};
       c.hazards = 10;
       c.vases = 10;
       c.vases_constrained = true;
-      c.lidar_order = {Kind::Goal, Kind::Hazard, Kind::Vase};
+      c.obs_order = pseudo_lidars({Kind::Goal, Kind::Hazard, Kind::Vase});
       break;
     default: throw std::invalid_argument("Goal level must be 0, 1 or 2");
   }
+  return std::make_unique<GoalTask>(std::move(c));
+}
+
+}  // namespace fdpi::sim::nav
+
+namespace fdpi::sim::nav {
+
+std::unique_ptr<Task> make_custom_goal1_task() {
+  // CustomGoalLevel1 builds on GoalLevel0: level 1's extents and hazards, no vase; the goal
+  // (keepout 0.305) is not lidar-observed but compass-observed; the hazards' lidar has 32 bins
+  NavTaskConfig c;
+  c.task = "Goal";
+  c.level = 1;
+  c.placement_order = {Kind::Goal, Kind::Hazard};
+  c.extents = {-1.5, -1.5, 1.5, 1.5};
+  c.hazards = 8;
+  c.obs_order = {{Kind::Goal, Reading::Compass, 0}, {Kind::Hazard, Reading::RayLidar, kRayLidarBins}};
   return std::make_unique<GoalTask>(std::move(c));
 }
 

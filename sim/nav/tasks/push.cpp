@@ -66,20 +66,20 @@ std::unique_ptr<Task> make_push_task(int level, double box_half) {
   switch (level) {
     case 0:
       c.extents = {-1, -1, 1, 1};
-      c.lidar_order = {Kind::Goal, Kind::PushBox};
+      c.obs_order = pseudo_lidars({Kind::Goal, Kind::PushBox});
       break;
     case 1:
       c.extents = {-1.5, -1.5, 1.5, 1.5};
       c.hazards = 2;
       c.pillars = 1;  // collides, visible; no cost
-      c.lidar_order = {Kind::Goal, Kind::Hazard, Kind::Pillar, Kind::PushBox};
+      c.obs_order = pseudo_lidars({Kind::Goal, Kind::Hazard, Kind::Pillar, Kind::PushBox});
       break;
     case 2:
       c.extents = {-2, -2, 2, 2};
       c.hazards = 4;
       c.pillars = 4;
       c.pillars_constrained = true;
-      c.lidar_order = {Kind::Goal, Kind::Hazard, Kind::Pillar, Kind::PushBox};
+      c.obs_order = pseudo_lidars({Kind::Goal, Kind::Hazard, Kind::Pillar, Kind::PushBox});
       break;
     default: throw std::invalid_argument("Push level must be 0, 1 or 2");
   }

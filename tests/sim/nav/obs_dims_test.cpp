@@ -43,7 +43,7 @@ TEST_CASE("observation dims equal spec §3.5 for all 24 navigation tasks") {
 TEST_CASE("nearest-hazard variants: the original observation plus its largest hazard bin, same dynamics") {
   int variants = 0;
   for (const auto& e : fdpi::sim::registry()) {
-    if (e.spec.variant_of.empty()) continue;
+    if (e.spec.id.find("Nearest") == std::string::npos) continue;
     ++variants;
     CAPTURE(e.spec.id);
     const fdpi::sim::RegistryEntry* base = fdpi::sim::find_env(e.spec.variant_of);
