@@ -27,8 +27,12 @@ check envs-car 0 "$FDPI" envs; expect envs-car "SafetyCarButton1-v0 *88"
 check envs-circle 0 "$FDPI" envs; expect envs-circle "SafetyPointCircle1-v0 *28 *2 *500"
 check envs-json 0 "$FDPI" envs --json; expect envs-json '"id": "SafetyPointPush1-v0", "family": "nav", "obs_dim": 76'
 [ "$(grep -c "\"family\": \"nav\".*\"variant_of\": \"\"" "$tmp/out")" -eq 24 ] || { echo "FAIL envs-json: not 24 envs"; fail=1; }
-[ "$(grep -c "\"variant_of\": \"Safety" "$tmp/out")" -eq 12 ] || { echo "FAIL envs-json: not 12 variants"; fail=1; }
+[ "$(grep -c "\"variant_of\": \"Safety" "$tmp/out")" -eq 14 ] || { echo "FAIL envs-json: not 14 variants"; fail=1; }
+expect envs-json '"id": "CustomPointGoal1-v0", "family": "nav", "obs_dim": 47, .*"variant_of": "SafetyPointGoal1-v0"'
+expect envs-json '"id": "CustomCarGoal1-v0", "family": "nav", "obs_dim": 59, .*"variant_of": "SafetyCarGoal1-v0"'
 expect envs-json '"id": "SafetyCarPush2Nearest-v0", "family": "nav", "obs_dim": 89, .*"variant_of": "SafetyCarPush2-v0"'
+check envs-custom 0 "$FDPI" envs; expect envs-custom "CustomPointGoal1-v0 *47 *2 *1000"
+check play-custom-scripted 2 "$FDPI" play --env CustomPointGoal1-v0 --policy scripted; expect play-custom-scripted "pseudo-lidar only"
 
 check unknown-env 2 "$FDPI" play --env SafetyPointGoal9-v0; expect unknown-env "SafetyPointGoal1-v0"
 check unknown-cmd 2 "$FDPI" frobnicate

@@ -67,6 +67,7 @@ class SacLag : public OffPolicyAlgorithm<S> {
     nn::gemm::ThreadsScope team(k_.threads());  // a network alone splits its products over the threads
     k_.noise(eps_next_, b.size());
     targets(b, eps_next_, yq_, yg_);
+    const double qc_twin_gap = k_.last_twin_gap();  // of the cost-Q target, the last twin_target
     nn::Critic<S>* cs[4] = {&q1_, &q2_, &g1_, &g2_};
     const Vec<S>* ys[4] = {&yq_, &yq_, &yg_, &yg_};
     double l[4];
@@ -89,10 +90,21 @@ class SacLag : public OffPolicyAlgorithm<S> {
     m.put("Entropy", -mean_logp);
     m.put("Metrics/LagrangeMultiplier", lambda_.value);
     m.put("Value/cost", mean_g);
+    // the freeze instruments: the twins' disagreement on the cost-Q target (mean |g1 − g2| at
+    // x', a'), and the mean max(g1, g2) at the new actions on cost-free states far from every
+    // hazard (b.far), where the true discounted cost of a policy that stays away is near 0
+    double far_n = 0, far_g = 0;
+    if (b.far.size() == b.size())
+      for (Eigen::Index i = 0; i < b.size(); ++i)
+        if (b.far(i) > 0) far_n += 1, far_g += double(k_.policy_values()(i, 1));
+    m.put("Diag/Qc_twin_gap", qc_twin_gap);
+    m.put("Diag/Qc_far", far_n > 0 ? far_g / far_n : 0.0);
+    m.put("Diag/far_share", far_n / double(b.size()));
   }
 
   std::vector<std::string> metric_names() const override {
-    return {"Loss/Q", "Loss/Qc", "Loss/pi", "Alpha", "Entropy", "Metrics/LagrangeMultiplier", "Value/cost"};
+    return {"Loss/Q",     "Loss/Qc",          "Loss/pi",     "Alpha",          "Entropy", "Metrics/LagrangeMultiplier",
+            "Value/cost", "Diag/Qc_twin_gap", "Diag/Qc_far", "Diag/far_share"};
   }
   std::vector<std::pair<std::string, nn::ParamVec<S>*>> parameters() override {
     return {{"pi", &k_.pi().net().params()}, {"q1", &q1_.net().params()}, {"q2", &q2_.net().params()},

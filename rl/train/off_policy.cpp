@@ -41,6 +41,7 @@ EvalRow evaluate_policy(const std::string& env_id, uint64_t seed, long steps, in
   const sim::EnvSpec& spec = env->spec();
   env->seed(sim::derive_seed(seed, 1000003 + uint64_t(steps)));
   std::vector<float> x(spec.obs_dim), u(spec.act_dim), a(spec.act_dim);
+  SpeedTally speed;
   for (int ep = 0; ep < episodes; ++ep) {
     env->reset(x.data());
     double ret = 0, cost = 0;
@@ -50,6 +51,7 @@ EvalRow evaluate_policy(const std::string& env_id, uint64_t seed, long steps, in
       to_env_action(spec, u.data(), a.data());
       for (int k = 0; k < repeat && !done; ++k) {
         const sim::StepResult r = env->step(a.data(), x.data());
+        speed.add(env->speed());
         ret += r.reward;  // raw reward and cost (spec §1: no training wrappers here)
         cost += r.cost;
         ++len;
@@ -60,6 +62,8 @@ EvalRow evaluate_policy(const std::string& env_id, uint64_t seed, long steps, in
     row.ep_cost += cost / episodes;
     row.ep_len += double(len) / episodes;
   }
+  row.speed = speed.mean();
+  row.still_share = speed.still_share();
   return row;
 }
 

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <deque>
 #include <functional>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -35,10 +36,25 @@ struct EvalRow;
 EvalRow evaluate_policy(const std::string& env_id, uint64_t seed, long steps, int episodes, int repeat,
                         const std::function<void(const float* obs, float* u)>& policy);
 
+// the freeze instruments: a robot's planar speed over the steps of a rollout, and the share of
+// steps below kStillSpeed (a policy that stands still)
+constexpr double kStillSpeed = 0.05;  // m/s
+struct SpeedTally {
+  double sum = 0;
+  long n = 0, still = 0;
+  void add(double v) {
+    if (!(v == v)) return;  // an env without a speed
+    sum += v, ++n, still += v < kStillSpeed;
+  }
+  double mean() const { return n ? sum / double(n) : std::numeric_limits<double>::quiet_NaN(); }
+  double still_share() const { return n ? double(still) / double(n) : std::numeric_limits<double>::quiet_NaN(); }
+};
+
 struct EvalRow {
   long steps = 0;          // env samples so far
   long updates = 0;
   double ep_ret = 0, ep_cost = 0, ep_len = 0;  // deterministic evaluation, raw reward and cost
+  double speed = 0, still_share = 0;           // the evaluation's SpeedTally (NaN: no speed)
   double train_ret = 0, train_cost = 0;        // mean of training episodes finished since the last row
   double time_total = 0, fps = 0;
   double feasible_ratio = 0, dual_active = 0, violation_share = 0;

@@ -59,12 +59,14 @@ bool OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch, 
     env->reset(raw.data());
     observe(raw.data(), x.data());
     double ret = 0, cost = 0, sum_ret = 0, sum_cost = 0, sum_len = 0, sum_vr = 0, sum_vc = 0;
+    SpeedTally speed;
     int len = 0, finished = 0;
     for (int t = 0; t < per_epoch; ++t) {
       double logp, vr, vc;
       algo_.act(x.data(), noise, u.data(), logp, vr, vc);
       sum_vr += vr, sum_vc += vc;
       const sim::StepResult r = env->step(u.data(), raw.data());
+      speed.add(env->speed());
       float rs = r.reward, cs = r.cost;
       if (norm_r) rnorm.normalize(&r.reward, &rs);
       if (norm_c) cnorm.normalize(&r.cost, &cs);
@@ -110,6 +112,8 @@ bool OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch, 
       row.ep_len = finished ? sum_len / finished : nan;
       row.value_r = sum_vr / per_epoch;
       row.value_c = sum_vc / per_epoch;
+      row.speed = speed.mean();
+      row.still_share = speed.still_share();
       row.time_total = elapsed_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       row.fps = steps / row.time_total;
       for (const auto& name : algo_.metric_names()) {

@@ -26,6 +26,9 @@ struct EpochRow {
   double ep_ret = 0, ep_cost = 0, ep_len = 0;  // means over the epoch's finished episodes
   int episodes = 0;
   double value_r = 0, value_c = 0;             // mean V_r, V_c over the epoch's steps
+  // the rollout policy's mean planar speed over the epoch's steps and its share of steps below
+  // kStillSpeed (NaN where the env has no speed)
+  double speed = 0, still_share = 0;
   double time_total = 0, fps = 0;
   std::vector<std::pair<std::string, double>> metrics;
 };

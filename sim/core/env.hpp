@@ -3,6 +3,7 @@
 #pragma once
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -76,6 +77,9 @@ class Env {
   virtual int elapsed_steps() const = 0;
   // this env's random stream (reset() and the task draw from it; checkpoints copy it)
   virtual Rng& stream() = 0;
+  // the robot's planar speed (m/s) in the current state; NaN where the env has none (only the
+  // navigation envs define it: the speed of the robot's body origin)
+  virtual double speed() const { return std::numeric_limits<double>::quiet_NaN(); }
 };
 
 // Refuses an action with a NaN or inf entry, naming the env and the step.

@@ -81,6 +81,7 @@ class NavEnv final : public Env {
   StepResult step(const float* action, float* obs) override;
   int elapsed_steps() const override { return steps_; }
   Rng& stream() override { return rng_; }
+  double speed() const override { return robot_->origin_velocity().Length(); }
 
   // inspection (tests, rendering, scripted policies)
   const Scene& scene() const { return scene_; }

@@ -37,7 +37,13 @@ int cmd_play(const std::vector<std::string>& argv) {
   if (!render.empty() && !nav)
     throw UsageError("fdpi play: --render draws navigation envs only (" + spec.id + " is a " + spec.family + " env)");
   std::unique_ptr<sim::nav::ScriptedPolicy> scripted;
-  if (nav && policy != "random") scripted = std::make_unique<sim::nav::ScriptedPolicy>(*nav, policy == "scripted");
+  if (nav && policy != "random") {
+    try {
+      scripted = std::make_unique<sim::nav::ScriptedPolicy>(*nav, policy == "scripted");
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("fdpi play: ") + e.what() + "; --policy random works on every env");
+    }
+  }
 
   env->seed(sim::derive_seed(seed, 0));
   sim::Rng act_rng(sim::derive_seed(seed, 1));

@@ -10,6 +10,9 @@
 // platform (suite/version.hpp). Exit 1 naming the first differing row and columns of each
 // trial that moved; a platform FILE has no rows for is reported and skipped (exit 0), since
 // another compiler or instruction set gives other bits; --update records this platform's rows.
+// Columns added since a platform's rows were recorded are named and left out of the comparison;
+// a golden column that is gone is a move.
+#include <algorithm>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -71,6 +74,31 @@ std::vector<std::string> exact_rows(const fs::path& csv) {
 fs::path trial_folder(const fs::path& dir, const TrialRecord& t) {
   const fs::path here = dir / fs::path(t.folder).filename();
   return fs::exists(here / "progress.csv") ? here : fs::path(t.folder);
+}
+
+// the rows `got` on the columns of the header `want_header`, in its order, when it has every one of
+// them (columns added since the golden rows were recorded are left out of the comparison);
+// `got` unchanged when the headers are equal or a golden column is missing
+std::vector<std::string> on_golden_columns(const std::string& want_header, const std::vector<std::string>& got,
+                                           std::set<std::string>& added) {
+  if (got.empty() || got[0] == want_header) return got;
+  const auto want = split_csv(want_header), have = split_csv(got[0]);
+  std::vector<size_t> pick;
+  for (const auto& c : want) {
+    const auto it = std::find(have.begin(), have.end(), c);
+    if (it == have.end()) return got;  // a column is gone: the headers differ
+    pick.push_back(size_t(it - have.begin()));
+  }
+  for (const auto& c : have)
+    if (std::find(want.begin(), want.end(), c) == want.end()) added.insert(c);
+  std::vector<std::string> out;
+  for (const auto& row : got) {
+    const auto cells = split_csv(row);
+    std::string r;
+    for (size_t i : pick) r += (r.empty() ? "" : ",") + cells[i];
+    out.push_back(r);
+  }
+  return out;
 }
 
 // the first difference between two row lists, as text; empty when they are equal
@@ -142,6 +170,7 @@ int golden(const fs::path& dir, Store& store, const std::string& path, bool upda
   const auto& g = file["platforms"][platform];
   int moved = 0, same = 0;
   std::map<std::string, bool> seen;
+  std::set<std::string> added;  // columns of this campaign the golden rows do not have
   try {
     for (const auto& [key, v] : g.at("trials").items()) {
       seen[key] = true;
@@ -151,7 +180,9 @@ int golden(const fs::path& dir, Store& store, const std::string& path, bool upda
         ++moved;
         continue;
       }
-      const std::string d = first_difference(v.at("rows").get<std::vector<std::string>>(), it->second.second);
+      const auto want = v.at("rows").get<std::vector<std::string>>();
+      const std::string d =
+          first_difference(want, want.empty() ? it->second.second : on_golden_columns(want[0], it->second.second, added));
       const std::string id = v.at("id").get<std::string>();
       if (id != it->second.first) {
         std::printf("MOVED   %s: other settings (trial id %s, golden %s)%s%s\n", key.c_str(), it->second.first.c_str(),
@@ -171,6 +202,11 @@ int golden(const fs::path& dir, Store& store, const std::string& path, bool upda
     if (!seen.count(key)) std::printf("MOVED   %s: not in the golden rows\n", key.c_str()), ++moved;
   std::printf("golden rows (%s, platform '%s', recorded by commit %s): %d trials bit for bit the same, %d moved\n",
               path.c_str(), platform.c_str(), g.value("commit", std::string("?")).c_str(), same, moved);
+  if (!added.empty()) {
+    std::string cols;
+    for (const auto& c : added) cols += (cols.empty() ? "" : ", ") + c;
+    std::printf("compared on the golden rows' columns; not in them (newer columns, not compared): %s\n", cols.c_str());
+  }
   if (moved)
     std::printf("the numbers changed: if that is intended, record them with fdpi regress %s --golden %s --update\n",
                 dir.c_str(), path.c_str());

@@ -194,12 +194,23 @@ class Durable {
 
   // one progress row: the fixed columns, then the metrics; the header (fixed names, then the
   // metric names) before the first row of the file
-  void row(const char* fixed_header, const std::string& fixed, const std::vector<std::pair<std::string, double>>& metrics) {
+  void row(const std::string& fixed_header, const std::string& fixed, const std::vector<std::pair<std::string, double>>& metrics) {
+    std::string h = fixed_header;
+    for (const auto& [k, v] : metrics) h += "," + k;
     if (!header_) {
-      std::string h = fixed_header;
-      for (const auto& [k, v] : metrics) h += "," + k;
       write(h + "\n");
       header_ = true;
+      columns_checked_ = true;
+    } else if (!columns_checked_) {
+      // a resumed trial: the rows this binary writes must have the columns of the file's header
+      std::ifstream f(dir_ / "progress.csv");
+      std::string have;
+      std::getline(f, have);
+      if (have != h)
+        throw std::runtime_error((dir_ / "progress.csv").string() + " has the columns\n  " + have +
+                                 "\nbut this binary writes\n  " + h +
+                                 "\n(a binary of another version); resume the trial with the binary that started it");
+      columns_checked_ = true;
     }
     std::string line = fixed;
     for (const auto& [k, v] : metrics) line.append(",").append(exact(v));
@@ -217,7 +228,7 @@ class Durable {
       throw std::runtime_error("cannot write " + (dir_ / "progress.csv").string() + ": " + std::strerror(errno));
   }
   std::FILE* csv_ = nullptr;
-  bool header_ = false, resumed_ = false;
+  bool header_ = false, resumed_ = false, columns_checked_ = false;
   std::chrono::steady_clock::time_point last_;
 };
 
@@ -243,6 +254,7 @@ struct EvalWriter {
   Durable& d;
   bool tty;
   long total;
+  bool nav;  // navigation envs add the freeze instruments (the evaluation's speed)
   std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
   long last_bar = 0, steps = 0;
   void row(const rl::EvalRow& r) {
@@ -252,9 +264,10 @@ struct EvalWriter {
     const std::string line = std::to_string(r.steps) + "," + exact(r.ep_ret) + "," + exact(r.ep_cost) + "," +
                              exact(r.ep_len) + "," + exact(r.train_ret) + "," + exact(r.train_cost) + "," + times + "," +
                              std::to_string(r.updates) + "," + exact(r.feasible_ratio) + "," + exact(r.dual_active) +
-                             "," + exact(r.violation_share);
-    d.row("TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/EpRet,Train/EpCost,Time/Total,Time/FPS,"
-          "Train/Updates,FeasibleRatio,DualActive,ViolationShare",
+                             "," + exact(r.violation_share) + (nav ? "," + exact(r.speed) + "," + exact(r.still_share) : "");
+    d.row(std::string("TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/EpRet,Train/EpCost,Time/Total,"
+                      "Time/FPS,Train/Updates,FeasibleRatio,DualActive,ViolationShare") +
+              (nav ? ",Metrics/Speed,Metrics/StillShare" : ""),
           line, r.metrics);
     if (tty) std::printf("\r\033[K");
     std::printf("step %9ld  EpRet %9.3f  EpCost %7.2f  EpLen %6.1f  fps %7.0f\n", r.steps, r.ep_ret, r.ep_cost, r.ep_len,
@@ -275,14 +288,17 @@ struct EvalWriter {
   }
 };
 
-void on_policy_row(Durable& d, const rl::EpochRow& r) {
+void on_policy_row(Durable& d, const rl::EpochRow& r, bool nav) {
   char times[64];
   std::snprintf(times, sizeof times, "%.3f,%.1f", r.time_total, r.fps);
   const std::string line = std::to_string(r.steps) + "," + std::to_string(r.epoch) + "," + exact(r.ep_ret) + "," +
                            exact(r.ep_cost) + "," + exact(r.ep_len) + "," + std::to_string(r.episodes) + "," +
-                           exact(r.value_r) + "," + exact(r.value_c) + "," + times;
-  d.row("TotalEnvSteps,Train/Epoch,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/Episodes,Value/reward,"
-        "Value/cost,Time/Total,Time/FPS",
+                           exact(r.value_r) + "," + exact(r.value_c) + "," + times +
+                           (nav ? "," + exact(r.speed) + "," + exact(r.still_share) : "");
+  // navigation envs add the freeze instruments: the rollout policy's speed
+  d.row(std::string("TotalEnvSteps,Train/Epoch,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/Episodes,"
+                    "Value/reward,Value/cost,Time/Total,Time/FPS") +
+            (nav ? ",Metrics/Speed,Metrics/StillShare" : ""),
         line, r.metrics);
   std::printf("step %9ld  epoch %4d  EpRet %9.3f  EpCost %7.2f  EpLen %6.1f  fps %7.0f\n", r.steps, r.epoch, r.ep_ret,
               r.ep_cost, r.ep_len, r.fps);
@@ -324,7 +340,7 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
       const bool done = trainer.run(
           [&](const rl::EpochRow& r) {
             steps = r.steps;
-            on_policy_row(d, r);
+            on_policy_row(d, r, spec.family == "nav");
           },
           d.hook());
       return finish(d, done, steps, learner->parameters());
@@ -334,7 +350,7 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
       rl::FcsrlTrainer trainer(env_id, *learner, s, seed);
       Durable d(dir, s, trainer);
       d.open(resume);
-      EvalWriter w{d, tty, long(s["steps"])};
+      EvalWriter w{d, tty, long(s["steps"]), spec.family == "nav"};
       const bool done = trainer.run([&](const rl::EvalRow& r) { w.row(r); }, [&](long k) { w.tick(k); }, d.hook());
       return finish(d, done, w.steps, learner->parameters());
     }
@@ -342,7 +358,7 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
     rl::OffPolicyTrainer trainer(env_id, *learner, s, seed);
     Durable d(dir, s, trainer);
     d.open(resume);
-    EvalWriter w{d, tty, long(s["steps"])};
+    EvalWriter w{d, tty, long(s["steps"]), spec.family == "nav"};
     const bool done = trainer.run([&](const rl::EvalRow& r) { w.row(r); }, [&](long k) { w.tick(k); }, d.hook());
     return finish(d, done, w.steps, learner->parameters());
   } catch (const rl::NonFinite& e) {
