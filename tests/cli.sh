@@ -232,6 +232,27 @@ check analyze-costfit-bad 2 "$FDPI" analyze cost-fit "$tmp/fd" --inputs goal
 expect analyze-costfit-bad "all, hazard, rest, nearest"
 check analyze-costfit-hold 2 "$FDPI" analyze cost-fit "$tmp/fd"
 expect analyze-costfit-hold "holds 2800 samples, no more than --holdout 20000"
+# cost-fit --random: a fresh replay of uniform random actions, no trial; CustomPointGoal1: 47 = 12 sensors +
+# 3 compass + 32 rays; deterministic; the by-depth table in the ray lidar's bands (inside: 1.35-1.5)
+check analyze-costfit-rand 0 "$FDPI" analyze cost-fit --random CustomPointGoal1-v0 --samples 6000 --holdout 1000 --updates 200 --every 100 --states 3000 --inputs all,hazard,rest --csv "$tmp/cfr1.csv"
+expect_text analyze-costfit-rand "fresh replay of uniform random actions on CustomPointGoal1-v0 (6000 samples, 6 episodes"
+expect analyze-costfit-rand "^all  *47  *200 "
+expect analyze-costfit-rand "^hazard  *32  *200 "
+expect analyze-costfit-rand "^rest  *15  *200 "
+expect_text analyze-costfit-rand "[1.3500, 1.5000]"
+check analyze-costfit-rand2 0 "$FDPI" analyze cost-fit --random CustomPointGoal1-v0 --samples 6000 --holdout 1000 --updates 200 --every 100 --states 3000 --inputs all,hazard,rest --csv "$tmp/cfr2.csv"
+cmp -s "$tmp/cfr1.csv" "$tmp/cfr2.csv" || { echo "FAIL analyze-costfit-rand: not deterministic"; fail=1; }
+check analyze-costfit-lr 0 "$FDPI" analyze cost-fit --random SafetyPointGoal1-v0 --samples 3000 --holdout 1000 --updates 20 --states 1000 --inputs nearest --lr 1e-3
+expect analyze-costfit-lr "20 updates of batch 256, lr 0.001"
+expect_text analyze-costfit-lr "[0.9900, 1.0000]"
+check analyze-costfit-rand-nohz 2 "$FDPI" analyze cost-fit --random SafetyPointCircle1-v0
+expect analyze-costfit-rand-nohz "has no hazards"
+check analyze-costfit-rand-noenv 2 "$FDPI" analyze cost-fit --random
+expect analyze-costfit-rand-noenv "--random takes an env id"
+check analyze-costfit-rand-small 2 "$FDPI" analyze cost-fit --random SafetyPointGoal1-v0 --samples 5000 --holdout 5000
+expect analyze-costfit-rand-small "nothing is left to fit on"
+check analyze-costfit-samples 2 "$FDPI" analyze cost-fit "$tmp/fd" --samples 5000
+expect analyze-costfit-samples "sizes the --random replay only"
 check analyze-replay-nosnap 2 "$FDPI" analyze feasibility "$tmp/fd" --replay
 expect analyze-replay-nosnap "add --snapshot"
 check analyze-replay 0 "$FDPI" analyze feasibility "$tmp/fd" --states 2000 --snapshot --replay --out "$tmp/rc"

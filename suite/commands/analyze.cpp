@@ -143,11 +143,14 @@ struct Rollouts {
   std::vector<double> truth;   // their true g
   long steps = 0, violations = 0, episodes = 0;
 };
-Rollouts roll_out(LoadedRun& run, long states, int tail, uint64_t seed, bool det, double gamma_c) {
-  auto env = sim::make_env(run.info.env);
+// rollouts of `algo` on env_id (nullptr: uniform random actions in [−1, 1])
+Rollouts roll_out_env(const std::string& env_id, rl::OffPolicyAlgorithm<float>* algo, long states, int tail,
+                      uint64_t seed, bool det, double gamma_c) {
+  auto env = sim::make_env(env_id);
+  const sim::EnvSpec* spec = &env->spec();
   env->seed(sim::derive_seed(seed, 4242));
   sim::Rng noise(sim::derive_seed(seed, 4243));
-  const int od = run.spec->obs_dim, ad = run.spec->act_dim, T = run.spec->max_steps;
+  const int od = spec->obs_dim, ad = spec->act_dim, T = spec->max_steps;
   Rollouts ro;
   ro.X.resize(states, od);
   ro.U.resize(states, ad);
@@ -161,10 +164,15 @@ Rollouts roll_out(LoadedRun& run, long states, int tail, uint64_t seed, bool det
     for (bool done = false; !done && t < T;) {
       std::copy(obs.begin(), obs.end(), x1.data());
       for (int j = 0; j < ad; ++j) e1(0, j) = float(noise.normal());
-      run.algo->act(x1, e1, det, u1);
+      if (algo) {
+        algo->act(x1, e1, det, u1);
+      } else {
+        u1.resize(1, ad);
+        for (int j = 0; j < ad; ++j) u1(0, j) = float(noise.uniform(-1.0, 1.0));
+      }
       X.row(t) = x1.row(0);
       U.row(t) = u1.row(0);
-      rl::to_env_action(*run.spec, u1.data(), a.data());
+      rl::to_env_action(*spec, u1.data(), a.data());
       const sim::StepResult r = env->step(a.data(), obs.data());
       cost[t] = r.cost > 0 ? 1.f : 0.f;
       ro.violations += r.cost > 0;
@@ -184,6 +192,9 @@ Rollouts roll_out(LoadedRun& run, long states, int tail, uint64_t seed, bool det
     }
   }
   return ro;
+}
+Rollouts roll_out(LoadedRun& run, long states, int tail, uint64_t seed, bool det, double gamma_c) {
+  return roll_out_env(run.info.env, run.algo.get(), states, tail, seed, det, gamma_c);
 }
 
 // a feasibility function at every rollout state, in chunks
@@ -923,10 +934,15 @@ int g_fit(const std::vector<std::string>& argv) {
 // rollouts of the trial's policy
 int cost_fit(const std::vector<std::string>& argv) {
   const std::string cmd = "fdpi analyze cost-fit";
-  if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError(cmd + ": name a run folder");
-  const fs::path dir(argv[0]);
-  const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()),
-                  {"inputs", "updates", "every", "states", "seed", "tail", "csv", "holdout"}, {}, cmd);
+  // the replay: a trial's (RUN_DIR), or a fresh one of uniform random actions (--random ENV)
+  const bool random = !argv.empty() && argv[0] == "--random";
+  if (argv.empty() || (!random && argv[0].rfind("--", 0) == 0))
+    throw UsageError(cmd + ": name a run folder, or --random ENV for a fresh replay of uniform random actions");
+  if (random && (argv.size() < 2 || argv[1].rfind("--", 0) == 0))
+    throw UsageError(cmd + ": --random takes an env id (one with hazards, e.g. SafetyPointGoal1-v0)");
+  const size_t first = random ? 2 : 1;
+  const Args args(std::vector<std::string>(argv.begin() + long(first), argv.end()),
+                  {"inputs", "updates", "every", "states", "seed", "tail", "csv", "holdout", "samples", "lr"}, {}, cmd);
   std::vector<std::string> inputs;
   {
     std::stringstream ss(args.str("inputs", "all,hazard,rest"));
@@ -942,6 +958,11 @@ int cost_fit(const std::vector<std::string>& argv) {
   const int tail = int(args.integer("tail", 200, 0, 100000));
   const uint64_t seed = args.seed("seed", 0);
   const long holdout = long(args.integer("holdout", 20000, 0, 100000000));
+  if (!random && args.has("samples")) throw UsageError(cmd + ": --samples sizes the --random replay only");
+  const long samples = long(args.integer("samples", 200000, 1000, 20000000));
+  if (random && samples <= holdout)
+    throw UsageError(cmd + ": --samples " + std::to_string(samples) + " is no more than --holdout " +
+                     std::to_string(holdout) + "; nothing is left to fit on");
   FILE* csv = nullptr;  // opened before the slow load, so a bad path fails at once
   if (args.has("csv")) {
     csv = std::fopen(args.str("csv", "").c_str(), "w");
@@ -949,34 +970,81 @@ int cost_fit(const std::vector<std::string>& argv) {
     std::fprintf(csv, "inputs,updates,loss,c_violating_replay,c_violating_held_out,c_violating_rollouts,c_cost_free_rollouts\n");
   }
   LoadedRun run;
-  load_learner(run, dir, cmd, true, true);
-  if (run.spec->hazard_obs.empty()) throw UsageError(cmd + ": " + run.info.env + " has no hazards");
-  auto& buf = *static_cast<rl::ReplayBuffer*>(run.trainer->replay());
-  if (buf.size() <= size_t(holdout))
-    throw UsageError(cmd + ": the checkpoint's replay holds " + std::to_string(buf.size()) +
-                     " samples, no more than --holdout " + std::to_string(holdout) + "; nothing is left to fit on");
-  const int od = run.spec->obs_dim, ad = run.spec->act_dim, B = int(run.info.settings["batch"]);
-  const Rollouts ro = roll_out(run, states, tail, seed, false, run.info.settings["gamma_c"]);
+  std::unique_ptr<rl::ReplayBuffer> own;  // the --random replay
+  rl::ReplayBuffer* bufp = nullptr;
+  rl::Settings st;                        // the critic's shape and optimiser: the trial's, or SAC-FPI's defaults
+  const sim::EnvSpec* spec = nullptr;
+  Rollouts ro;
+  std::string source;
+  if (random) {
+    const sim::RegistryEntry* e = sim::find_env(argv[1]);
+    if (!e) throw UsageError(cmd + ": unknown env '" + argv[1] + "' (fdpi envs lists them)");
+    spec = &e->spec;
+    if (spec->hazard_obs.empty()) throw UsageError(cmd + ": " + spec->id + " has no hazards");
+    st = rl::trial_settings("sac-fpi");
+    own = std::make_unique<rl::ReplayBuffer>(size_t(samples), spec->obs_dim, spec->act_dim, sim::derive_seed(seed, 80));
+    auto env = e->make();
+    env->seed(sim::derive_seed(seed, 81));
+    sim::Rng act(sim::derive_seed(seed, 82));
+    std::vector<float> x(size_t(spec->obs_dim)), x2(x.size()), u(size_t(spec->act_dim)), a(u.size());
+    env->reset(x.data());
+    long episodes = 1;
+    for (long n = 0; n < samples; ++n) {
+      for (float& v : u) v = float(act.uniform(-1.0, 1.0));
+      rl::to_env_action(*spec, u.data(), a.data());
+      const sim::StepResult r = env->step(a.data(), x2.data());
+      own->add(x.data(), u.data(), x2.data(), r.reward, r.cost > 0 ? 1.f : 0.f, r.terminated, 0.f, 0.f, false);
+      if (r.terminated || r.truncated) {
+        if (n + 1 < samples) env->reset(x.data()), ++episodes;
+      } else {
+        x.swap(x2);
+      }
+    }
+    bufp = own.get();
+    ro = roll_out_env(spec->id, nullptr, states, tail, seed, false, st["gamma_c"]);
+    source = "a fresh replay of uniform random actions on " + spec->id + " (" + std::to_string(samples) + " samples, " +
+             std::to_string(episodes) + " episodes, violation share " + std::to_string(own->violation_share()) +
+             "); rollout states of fresh episodes of uniform random actions";
+  } else {
+    const fs::path dir(argv[0]);
+    load_learner(run, dir, cmd, true, true);
+    spec = run.spec;
+    if (spec->hazard_obs.empty()) throw UsageError(cmd + ": " + run.info.env + " has no hazards");
+    st = run.info.settings;
+    bufp = static_cast<rl::ReplayBuffer*>(run.trainer->replay());
+    if (bufp->size() <= size_t(holdout))
+      throw UsageError(cmd + ": the checkpoint's replay holds " + std::to_string(bufp->size()) +
+                       " samples, no more than --holdout " + std::to_string(holdout) + "; nothing is left to fit on");
+    ro = roll_out(run, states, tail, seed, false, st["gamma_c"]);
+    char head[512];
+    std::snprintf(head, sizeof head,
+                  "%s (%s on %s, seed %llu): the replay (%zu samples, violation share %.4f) of the checkpoint at "
+                  "sample %ld; rollout states of stochastic episodes of its policy",
+                  dir.c_str(), run.info.algo.c_str(), run.info.env.c_str(), (unsigned long long)run.info.seed,
+                  bufp->size(), bufp->violation_share(), run.at_step);
+    source = head;
+  }
+  if (args.has("lr")) st.set("lr=" + args.str("lr", ""), "--lr");
+  auto& buf = *bufp;
+  const int od = spec->obs_dim, ad = spec->act_dim, B = int(st["batch"]);
   rl::Batch<float> probe, held;  // from the samples fitted on, and from the held-out newest ones
   buf.reseed(sim::derive_seed(seed, 79));
   buf.sample_old(10240, size_t(holdout), probe);
   buf.sample_recent(10240, size_t(holdout), held);
-  std::printf("fdpi commit %s\ncost-fit of %s (%s on %s, seed %llu): the replay (%zu samples, violation share %.4f) of the "
-              "checkpoint at sample %ld; %ld rollout states of %ld stochastic episodes of its policy\n"
+  std::printf("fdpi commit %s\ncost-fit on %s: %ld states of %ld episodes\n"
               "fresh critics (G's shape) regress c on all but the newest %ld samples of the replay, %ld updates of batch "
-              "%d; mean prediction on the violating samples fitted on (a probe of 10,240), on the held-out newest "
+              "%d, lr %g; mean prediction on the violating samples fitted on (a probe of 10,240), on the held-out newest "
               "ones' (10,240 drawn), on the rollouts' violating states and their cost-free ones\n\n",
-              commit(), dir.c_str(), run.info.algo.c_str(), run.info.env.c_str(), (unsigned long long)run.info.seed,
-              buf.size(), buf.violation_share(), run.at_step, long(ro.truth.size()), ro.episodes, holdout, updates, B);
+              commit(), source.c_str(), long(ro.truth.size()), ro.episodes, holdout, updates, B, double(st["lr"]));
   std::printf("%-8s %6s %9s %10s %10s %10s %10s %10s\n", "inputs", "dims", "updates", "loss", "vio rpl", "vio new",
               "vio roll", "free roll");
-  std::vector<int> hz = run.spec->hazard_obs, rest;
+  std::vector<int> hz = spec->hazard_obs, rest;
   for (int j = 0; j < od; ++j)
     if (std::find(hz.begin(), hz.end(), j) == hz.end()) rest.push_back(j);
-  const std::vector<int> hidden(size_t(run.info.settings.integer("layers")), run.info.settings.integer("hidden"));
+  const std::vector<int> hidden(size_t(st.integer("layers")), st.integer("hidden"));
   rl::nn::AdamConfig opt;
-  opt.lr = run.info.settings["lr"];
-  opt.clip_norm = run.info.settings["grad_clip"];
+  opt.lr = st["lr"];
+  opt.clip_norm = st["grad_clip"];
   for (const std::string& in : inputs) {
     std::vector<int> cols;
     if (in == "all")
@@ -1049,9 +1117,14 @@ int cost_fit(const std::vector<std::string>& argv) {
         n = 0;
       }
     }
-    // by depth: the states grouped by their largest hazard lidar bin (1 − d/range of the
-    // nearest hazard centre; inside a hazard of radius r above 1 − r/range)
-    const std::vector<double> edges = {0, 0.9, 0.9333, 0.95, 0.97, 0.99, 1.0001};
+    // by depth: the states grouped by their largest hazard bin. The stock lidar reads 1 − d/range
+    // of the nearest hazard centre (inside a hazard of radius r above 1 − r/range). The ray lidar
+    // reads exp(−distance to the edge) ≤ 1 outside; inside, its largest bin is exp(d + r) for the
+    // centre distance d, in [1.22, 1.49]: 1.35 parts the inner half (d < 0.1) from the outer
+    const std::vector<double> edges = spec->hazard_reading == sim::HazardReading::Ray
+                                          ? std::vector<double>{0, 0.5, 0.8, 0.95, 1.0001, 1.35, 1.5001}
+                                          : std::vector<double>{0, 0.9, 0.9333, 0.95, 0.97, 0.99, 1.0001};
+    const double top = edges.back() - 1e-4;
     const size_t nbands = edges.size() - 1;
     std::vector<long> cnt[4];
     std::vector<double> sum[4];
@@ -1079,7 +1152,7 @@ int cost_fit(const std::vector<std::string>& argv) {
     std::printf("%-8s by the largest hazard bin: count / mean prediction of the replay's violating samples, "
                 "the held-out ones', the rollouts' violating and cost-free states\n", in.c_str());
     for (size_t band = 0; band < nbands; ++band) {
-      std::printf("  [%.4f, %.4f%c", edges[band], std::min(1.0, edges[band + 1]), band + 1 == nbands ? ']' : ')');
+      std::printf("  [%.4f, %.4f%c", edges[band], std::min(top, edges[band + 1]), band + 1 == nbands ? ']' : ')');
       for (int q = 0; q < 4; ++q)
         std::printf("  %7ld %7.3f", cnt[q][band], cnt[q][band] ? sum[q][band] / double(cnt[q][band]) : NAN);
       std::printf("\n");
