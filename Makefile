@@ -4,7 +4,7 @@ ASAN_BUILD ?= build-asan
 JOBS       ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps build run trial test test-asan test-slurm regress mutation-check bench compare scripted-table clean
+.PHONY: all deps build run trial test test-asan test-slurm test-oracle oracle regress mutation-check bench compare scripted-table clean
 
 all: build
 
@@ -35,6 +35,16 @@ test: build
 # The suite on a real one-node Slurm cluster started here (root; installs slurm-wlm and munge)
 test-slurm: build
 	@tests/slurm.sh $(BUILD)/fdpi
+
+# The originals beside ours (never linked into fdpi): a venv with Safety-Gymnasium 1.0.0 and
+# OmniSafe 0.5.0 from PyPI, pinned (tests/oracle/requirements.txt); and the differential tests
+# against Safety-Gymnasium (tests/oracle/)
+ORACLE ?= $(BUILD)/oracle/venv
+oracle:
+	@bash scripts/oracle.sh $(ORACLE)
+
+test-oracle: build oracle
+	@FDPI=$(CURDIR)/$(BUILD)/fdpi $(ORACLE)/bin/python -m pytest -q -p no:cacheprovider tests/oracle
 
 # The cost/return regression check of CI: the `ci` campaign against data/regress/ci-reference.json
 regress: build

@@ -57,6 +57,9 @@ commands:
                                     SAC-FDPI's primal and dual policies from one start
   analyze g-fit DIR [--g-target LIST] [--init fresh|trial] [--set K=V,...] [--updates N] [--every K] [--states N] [--csv FILE]
                                     fresh G twins fitted on a checkpoint's replay, policy fixed
+  observe --env ID --states FILE|-  the observation, step cost and goal distance of hand-set
+                                    Goal-task states (JSON lines: agent pose, goal, hazards,
+                                    vases), for the differential tests against Safety-Gymnasium
   algos                             the algorithms, their settings, defaults and ranges
   scripted-table [--episodes N] [--seed S] [--csv FILE] [--threads T] [--env ID]
                                     both scripted policies on every navigation task
@@ -89,11 +92,12 @@ int main(int argc, char** argv) {
     if (cmd == "suite") return fdpi::suite::cmd_suite(args);
     if (cmd == "report") return fdpi::suite::cmd_report(args);
     if (cmd == "regress") return fdpi::suite::cmd_regress(args);
+    if (cmd == "observe") return fdpi::suite::cmd_observe(args);
     if (cmd == "--version" || cmd == "version") {
       std::printf("fdpi %s (commit %s)\n", fdpi::suite::version(), fdpi::suite::commit());
       return 0;
     }
-    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, run, status, suite, report, regress, analyze, algos, scripted-table, help)\n", cmd.c_str());
+    std::fprintf(stderr, "fdpi: unknown command '%s' (commands: envs, play, run, status, suite, report, regress, analyze, observe, algos, scripted-table, help)\n", cmd.c_str());
     return 2;
   } catch (const fdpi::suite::UsageError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -34,6 +34,28 @@ expect envs-json '"id": "SafetyCarPush2Nearest-v0", "family": "nav", "obs_dim": 
 check envs-custom 0 "$FDPI" envs; expect envs-custom "CustomPointGoal1-v0 *47 *2 *1000"
 check play-custom-scripted 2 "$FDPI" play --env CustomPointGoal1-v0 --policy scripted; expect play-custom-scripted "pseudo-lidar only"
 
+# observe: hand-set states; a hazard 1.5 m straight ahead reads 0.5 in hazard bin 0 (index 28), the robot
+# inside a hazard costs 1
+printf '%s\n' '{"agent": [0, 0, 0], "goal": [-1, 0], "hazards": [[1.5,0.00001],[9,9],[9,-9],[-9,9],[-9,-9],[9,0],[0,9],[-9,0]], "vases": [[0,-9,0]]}' \
+  '{"agent": [2, 2, 1], "goal": [-1, 0], "hazards": [[2.1,2],[9,9],[9,-9],[-9,9],[-9,-9],[9,0],[0,9],[-9,0]], "vases": [[0,-9,0]]}' > "$tmp/states"
+check observe 0 "$FDPI" observe --env SafetyPointGoal1-v0 --states "$tmp/states"
+python3 -c "
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+assert len(rows) == 2 and len(rows[0]['obs']) == 60
+assert abs(rows[0]['obs'][28] - 0.5) < 1e-5 and rows[0]['cost'] == 0 and abs(rows[0]['goal_dist'] - 1) < 1e-6
+assert abs(rows[0]['obs'][12 + 8] - 2/3) < 1e-5   # the goal 1 m straight behind: goal bin 8
+assert rows[1]['cost'] == 1" "$tmp/out" || { echo "FAIL observe: values"; cat "$tmp/out"; fail=1; }
+echo '{"agent": [0, 0, 0], "hazards": [[1, 1]]}' > "$tmp/states-bad"
+check observe-count 2 "$FDPI" observe --env SafetyPointGoal1-v0 --states "$tmp/states-bad"
+expect observe-count "line 1: \"hazards\" has 1 entries; this env has 8"
+echo 'not json' > "$tmp/states-bad"
+check observe-json 2 "$FDPI" observe --env SafetyPointGoal1-v0 --states "$tmp/states-bad"
+expect observe-json "line 1"
+check observe-loco 2 "$FDPI" observe --env SafetyHopperVelocity-v1 --states "$tmp/states"
+expect observe-loco "not a navigation env"
+check observe-push 2 "$FDPI" observe --env SafetyPointPush1-v0 --states "$tmp/states"
+expect observe-push "the Goal tasks"
 check unknown-env 2 "$FDPI" play --env SafetyPointGoal9-v0; expect unknown-env "SafetyPointGoal1-v0"
 check unknown-cmd 2 "$FDPI" frobnicate
 check unknown-opt 2 "$FDPI" play --env SafetyPointGoal1-v0 --bogus 1; expect unknown-opt "unknown option '--bogus'"

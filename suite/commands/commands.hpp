@@ -20,5 +20,6 @@ int suite_status(const std::vector<std::string>& args);
 int suite_slurm(const std::vector<std::string>& args);
 int cmd_report(const std::vector<std::string>& args);
 int cmd_regress(const std::vector<std::string>& args);
+int cmd_observe(const std::vector<std::string>& args);
 
 }  // namespace fdpi::suite
