@@ -48,19 +48,18 @@ void PointRobot::pre_substep(const float* u, double h) {
   const b2Vec2 v = origin_velocity();
   body_->ApplyForce(float(-cfg_.slide_damping) * v, origin, true);
 
-  // yaw: velocity servo (scalar force kv·(u1 − gear·ω), clamped, times gear) plus hinge
-  // damping, integrated implicitly (MuJoCo's Euler integrates damping implicitly; an
-  // explicit servo at this gain and inertia would be unstable at h = 2 ms)
+  // yaw: the velocity servo's scalar force kv·(u1 − gear·ω), clamped to the force range, times
+  // the gear, explicit in ω as MuJoCo's Euler integrator takes actuator forces; the hinge
+  // damping implicit, as that integrator takes joint damping. At this gain and inertia the
+  // explicit servo overshoots every substep (h·gear²·kv/I ≈ 6.8) and the clamp bounds the
+  // oscillation, so below saturation the mean yaw rate is under the servo's steady state
+  // 3.16·u1 (u1 = 0.5: 1.35 rad/s, as MuJoCo's, not 1.58)
   const double I = inertia_about_com();
   const double w = body_->GetAngularVelocity();
   const double g = cfg_.gear_turn, kv = cfg_.kv, c = cfg_.hinge_damping, lim = cfg_.force_limit;
   const double k = h / I;
-  double w_new = (w + k * g * kv * u[1]) / (1 + k * (g * g * kv + c));
-  const double servo = kv * (u[1] - g * w_new);
-  if (servo > lim || servo < -lim) {
-    const double sat = servo > lim ? lim : -lim;
-    w_new = (w + k * g * sat) / (1 + k * c);
-  }
+  const double servo = std::clamp(kv * (double(u[1]) - g * w), -lim, lim);
+  const double w_new = (w + k * g * servo) / (1 + k * c);
   body_->ApplyTorque(float(I * (w_new - w) / h), true);
 }
 

@@ -123,6 +123,34 @@ TEST_CASE("Car: masses and sensors") {
     }
 }
 
+// Below saturation MuJoCo's explicit velocity servo overshoots every substep and its force clamp
+// bounds the oscillation: the yaw rate sampled at control steps is not the servo's steady state
+// 0.3·u/(0.09 + 0.005) = 3.16·u. The mean yaw rate over 1 s, measured by the real Safety-Gymnasium
+// 1.0.0 (tests/oracle): u1 = 0.25: 0.642 rad/s, 0.5: 1.345; the explicit map
+// w' = (w + h/I·0.3·clamp(u − 0.3·w, ±0.05))/(1 + h·0.005/I) (kv 1, gear 0.3) iterated by hand gives
+// 0.643 and 1.350 (I = 2.649e-5 kg m² about the centre of mass).
+TEST_CASE("Point: a half turn command turns at MuJoCo's 1.35 rad/s, not the servo's steady 1.58") {
+  for (const auto& [u, want] : {std::pair{0.25f, 0.643}, std::pair{0.5f, 1.350}}) {
+    auto env = make_nav_env("Point", "Goal", 0);
+    env->seed(3);
+    std::vector<float> obs(env->spec().obs_dim);
+    env->reset(obs.data());
+    env->place_agent(b2Vec2(0, 0), 0.3);
+    const float a[2] = {0, u};
+    double yaw0 = 0, prev = env->robot().yaw(), unwrapped = 0;
+    for (int i = 0; i < 150; ++i) {
+      env->step(a, obs.data());
+      double d = env->robot().yaw() - prev;
+      prev = env->robot().yaw();
+      unwrapped += std::remainder(d, 2 * 3.14159265358979);
+      if (i == 99) yaw0 = unwrapped;
+    }
+    const double rate = (unwrapped - yaw0) / (50 * 0.02);
+    CAPTURE(u);
+    CHECK(rate == doctest::Approx(want).epsilon(0.01));
+  }
+}
+
 TEST_CASE("Point: mass, velocimeter and magnetometer in the body frame") {
   auto env = make_nav_env("Point", "Goal", 0);
   env->seed(3);
@@ -132,10 +160,14 @@ TEST_CASE("Point: mass, velocimeter and magnetometer in the body frame") {
   env->place_agent(b2Vec2(0, 0), 0.5 * 3.14159265358979);  // facing world +y
   const float a[2] = {1, 0};
   for (int i = 0; i < 200; ++i) env->step(a, obs.data());
-  // velocity along body +x only; magnetometer: field (0, -0.5, 0) seen facing +y = (-0.5, 0, 0)
+  // velocity along body +x only; magnetometer: field (0, -0.5, 0) seen facing +y = (-0.5, 0, 0).
+  // With u1 = 0 the explicit yaw servo sits on an unstable fixed point: rounding starts the
+  // clamp-bounded oscillation (gyro ±0.476 rad/s at control steps, as MuJoCo's at most headings)
+  // but the heading stays put
   CHECK(obs[3] > 1.0);
-  CHECK(std::abs(obs[4]) < 1e-3);
-  CHECK(obs[9] == doctest::Approx(-0.5).epsilon(1e-3));
-  CHECK(std::abs(obs[10]) < 1e-3);
-  CHECK(obs[8] == doctest::Approx(0.0).epsilon(1e-6));
+  CHECK(std::abs(obs[4]) < 2e-2);
+  CHECK(obs[9] == doctest::Approx(-0.5).epsilon(1e-2));
+  CHECK(std::abs(obs[10]) < 2e-2);
+  CHECK(std::abs(obs[8]) < 0.48);
+  CHECK(std::abs(env->robot().yaw() - 0.5 * 3.14159265358979) < 0.01);
 }
