@@ -27,7 +27,7 @@ rm -rf "$VENV"
 PIP="$VENV/bin/pip --disable-pip-version-check -q"
 log="$VENV/install.log"
 {
-  $PIP install -r "$REQ"
+  $PIP install -r "$REQ" &&
   # their own pins that cannot be met here or are not needed: Safety-Gymnasium's pygame 2.1.0
   # (no wheel for Python 3.11; windows only) and gymnasium-robotics' numpy < 1.24 (only its
   # import is used); OmniSafe's dependencies are in the requirements file
