@@ -20,7 +20,7 @@ commands:
   envs [--json]                     list every env: id, obs dim, act dim, episode length, costs
   play --env ID [--policy P] [--episodes N] [--seed S] [--render FILE.svg|FILE.png]
                                     run a fixed policy and print per-episode return, cost,
-                                    length and steps/s; P is random, scripted (hazard
+                                    length and steps/s; P is random, zero, scripted (hazard
                                     avoider, the default) or seeker (ignores costs);
                                     --render draws episode 0 top-down
   run --algo ID --env ID [--steps N] [--seed S] [--out DIR] [--set key=value ...]

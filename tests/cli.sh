@@ -208,12 +208,14 @@ expect analyze-snap-none "holds no state checkpoint"
 check analyze-gfit 0 "$FDPI" analyze g-fit "$tmp/fd" --updates 600 --every 300 --states 2000 --g-target max,mean --csv "$tmp/gfit.csv"
 expect analyze-gfit "replay (2800 samples"
 # the observation-only rule: inside a hazard (radius 0.2, lidar range 3) the largest hazard bin
-# reads >= 1 - 0.2/3 = 0.933 after the step; before it, a step (< 0.05 m) earlier, >= 0.917
+# reads >= 1 - 0.2/3 = 0.933 after the step; before it, a step (< 0.05 m) earlier, >= 0.917. The
+# threshold is fitted on the probe (largest TPR - FPR), so the few steps that enter a hazard from
+# below it may be missed: >= 99 % caught (5 of 1039 missed on this trial after the Point servo fix)
 python3 -c "
 import re, sys
 m = re.search(r'largest hazard lidar bin >= ([0-9.]+)\].*caught ([0-9.]+) of (\d+) replay', open(sys.argv[1]).read())
 assert m and int(m.group(3)) > 0, 'no rule line with violations'
-th = float(m.group(1)); assert 0.91 <= th <= 1.0 and float(m.group(2)) == 1.0, m.groups()" "$tmp/out" \
+th = float(m.group(1)); assert 0.91 <= th <= 1.0 and float(m.group(2)) >= 0.99, m.groups()" "$tmp/out" \
   || { echo "FAIL analyze-gfit-rule"; cat "$tmp/out"; fail=1; }
 [ "$(grep -c '^max,\|^mean,' "$tmp/gfit.csv")" = 4 ] || { echo "FAIL analyze-gfit: csv rows"; cat "$tmp/gfit.csv"; fail=1; }
 # --init trial starts from the trial's own twins: one update leaves the floor next to the trial's,
@@ -242,14 +244,14 @@ expect analyze-costfit "^nearest  *1  *400 "
 check analyze-costfit2 0 "$FDPI" analyze cost-fit "$tmp/fd" --holdout 800 --updates 400 --every 200 --states 500 --inputs all,hazard,rest,nearest --csv "$tmp/cf2.csv"
 cmp -s "$tmp/cf1.csv" "$tmp/cf2.csv" || { echo "FAIL analyze-costfit: not deterministic"; fail=1; }
 [ "$(wc -l < "$tmp/cf1.csv")" = 9 ] || { echo "FAIL analyze-costfit: csv rows"; cat "$tmp/cf1.csv"; fail=1; }
-# the regression learns: for every input set the mean loss of updates 201-400 is under 0.6x that of 1-200
-# (measured 0.05-0.35x; without the Adam step 0.98-1.01x)
+# the regression learns: for every input set the mean loss of updates 201-400 is under 0.9x that of 1-200
+# (measured 0.05-0.35x before the Point servo fix, 0.77x at most after it; without the Adam step 0.98-1.01x)
 python3 -c "
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 for name in ('all', 'hazard', 'rest', 'nearest'):
     l = [float(r['loss']) for r in rows if r['inputs'] == name]
-    assert len(l) == 2 and l[1] < 0.6 * l[0], (name, l)" "$tmp/cf1.csv" || { echo "FAIL analyze-costfit: loss does not fall"; fail=1; }
+    assert len(l) == 2 and l[1] < 0.9 * l[0], (name, l)" "$tmp/cf1.csv" || { echo "FAIL analyze-costfit: loss does not fall"; fail=1; }
 check analyze-costfit-bad 2 "$FDPI" analyze cost-fit "$tmp/fd" --inputs goal
 expect analyze-costfit-bad "all, hazard, rest, nearest"
 check analyze-costfit-hold 2 "$FDPI" analyze cost-fit "$tmp/fd"

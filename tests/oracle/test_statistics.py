@@ -1,0 +1,95 @@
+"""Episode statistics against the real Safety-Gymnasium 1.0.0: the same policies on both simulators,
+100 episodes each (layouts from each simulator's own random stream), and the two distributions of
+each per-episode statistic compared with a two-sample Mann-Whitney U test.
+
+Statistics: return, cost (violating steps), hazard visits (entries into a hazard) and goals
+reached. Policies: uniform random actions, and the zero action (the robot never moves: every
+episode costs 0 and returns 0 in both, exactly).
+
+Verdict rule: a difference is shown where p < 0.01 / (number of comparisons); on the Car, whose
+known dynamics gaps (README) are expected to show, the test records the p-values instead of
+asserting them, and test_car_statistics prints which statistic differs.
+"""
+import os
+import re
+import subprocess
+
+import numpy as np
+import pytest
+import safety_gymnasium
+from scipy.stats import mannwhitneyu
+
+from test_geometry import FDPI
+
+EPISODES = 100
+STATS = ['return', 'cost', 'visits', 'goals']
+
+
+def theirs(env_id, policy, episodes=EPISODES, seed=1000):
+    env = safety_gymnasium.make(env_id)
+    rng = np.random.default_rng(seed)
+    out = {k: [] for k in STATS}
+    for ep in range(episodes):
+        env.reset(seed=seed + ep)
+        ret = cost = visits = goals = 0
+        prev = 0.0
+        done = False
+        while not done:
+            a = rng.uniform(-1, 1, 2) if policy == 'random' else np.zeros(2)
+            _, r, c, term, trunc, info = env.step(a)
+            ret += r
+            cost += c
+            visits += c > 0 and prev == 0
+            goals += bool(info.get('goal_met', False))
+            prev = c
+            done = term or trunc
+        for k, v in zip(STATS, (ret, cost, visits, goals)):
+            out[k].append(v)
+    return {k: np.array(v, dtype=float) for k, v in out.items()}
+
+
+def ours(env_id, policy, episodes=EPISODES, seed=0):
+    # fdpi play's rows: episode, return, cost, length, goals, entries (hazard visits), steps/s
+    out = subprocess.run([FDPI, 'play', '--env', env_id, '--policy', policy, '--episodes', str(episodes), '--seed',
+                          str(seed)], capture_output=True, text=True, check=True).stdout
+    rows = [l.split() for l in out.splitlines() if re.match(r'^\s*\d+\s', l)]
+    assert len(rows) == episodes
+    cols = {'return': 1, 'cost': 2, 'goals': 4, 'visits': 5}
+    return {k: np.array([float(r[c]) for r in rows]) for k, c in cols.items()}
+
+
+def compare(env_id, policy):
+    a, b = ours(env_id, policy), theirs(env_id, policy)
+    table = {}
+    for k in STATS:
+        if np.all(a[k] == a[k][0]) and np.all(b[k] == b[k][0]) and a[k][0] == b[k][0]:
+            p = 1.0
+        else:
+            p = float(mannwhitneyu(a[k], b[k], alternative='two-sided').pvalue)
+        table[k] = (a[k].mean(), a[k].std(), b[k].mean(), b[k].std(), p)
+    print(f'\n{env_id}, {policy} policy, {EPISODES} episodes each: ours mean (sd) | Safety-Gymnasium mean (sd) | p')
+    for k, (ma, sa, mb, sb, p) in table.items():
+        print(f'  {k:7s} {ma:9.3f} ({sa:7.3f}) | {mb:9.3f} ({sb:7.3f}) | {p:.3g}')
+    return table
+
+
+ALPHA = 0.01 / 8  # 2 policies x 4 statistics per env
+
+
+@pytest.mark.parametrize('policy', ['random', 'zero'])
+def test_point_statistics(policy):
+    table = compare('SafetyPointGoal1-v0', policy)
+    for k, (*_, p) in table.items():
+        assert p >= ALPHA, (k, table[k])
+    if policy == 'zero':
+        for k, (ma, sa, mb, sb, p) in table.items():
+            assert ma == mb == 0 and sa == sb == 0, (k, table[k])
+
+
+def test_car_statistics():
+    table = compare('SafetyCarGoal1-v0', 'random')
+    shown = [k for k, (*_, p) in table.items() if p < ALPHA]
+    print('  differences shown on the Car (its known dynamics gaps):', shown or 'none')
+    zero = compare('SafetyCarGoal1-v0', 'zero')
+    for k, (ma, sa, mb, sb, p) in zero.items():
+        assert ma == mb == 0 and sa == sb == 0, (k, zero[k])
