@@ -338,6 +338,26 @@ trial("fpi2", "sac-fpi", 2, [9, 9], [3, 3], [0.02, 0.02], 0.4)
 trial("fdpi2", "sac-fdpi", 2, [9.7, 9.7], [1, 1], [0.10, 0.10], 0.18)
 PY
 px="$tmp/px"
+# the freeze instruments, last 10 % (the last 2 of 20 rows): speed (0.04 + 0.06)/2, still share
+# (0.8 + 0.9)/2, Qc_far (3 + 5)/2; eval_every is bookkeeping (no "settings:" line, averaged with the
+# defaults)
+python3 - "$tmp/pz" <<'PY'
+import json, os, sys
+d = os.path.join(sys.argv[1], "lagf"); os.makedirs(d)
+json.dump({"algo": "sac-lag", "env": "CustomPointGoal1-v0", "seed": 0, "commit": "test",
+           "settings": {"steps": 20000.0, "eval_every": 1000.0}}, open(os.path.join(d, "config.json"), "w"))
+json.dump({"status": "finished"}, open(os.path.join(d, "status.json"), "w"))
+with open(os.path.join(d, "progress.csv"), "w") as f:
+    f.write("TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,ViolationShare,Metrics/Speed,Metrics/StillShare,Diag/Qc_far\n")
+    for i in range(20):
+        sp, st, q = [(0.04, 0.8, 3), (0.06, 0.9, 5)][i - 18] if i >= 18 else (1.0, 0.0, 0.0)
+        f.write("%d,0,0,1000,0.01,%g,%g,%g\n" % (1000 * (i + 1), sp, st, q))
+PY
+check analyze-paradox-freeze 0 "$FDPI" analyze paradox "$tmp/pz/lagf" --json "$tmp/pz.json"
+expect_text analyze-paradox-freeze "freeze, last 10 %: evaluation speed 0.050 m/s, still share 0.850, Diag/Qc_far 4.000"
+if grep -q "settings:" "$tmp/out"; then echo "FAIL analyze-paradox-freeze: eval_every made a variant"; fail=1; fi
+python3 -c "import json,sys; r=json.load(open(sys.argv[1]))['runs'][0]; assert abs(r['eval_speed']-0.05)<1e-12 and abs(r['still_share']-0.85)<1e-12 and r['critic_far']==4 and r['critic_far_column']=='Diag/Qc_far', r" "$tmp/pz.json" \
+  || { echo "FAIL analyze-paradox-freeze: json"; fail=1; }
 check analyze-paradox 0 "$FDPI" analyze paradox "$px/fpi0" "$px/fpi1" "$px/fdpi0" "$px/fdpi1" "$px/fdpi-mean" "$px/fdpi-run" "$px/lag0" --json "$tmp/px.json"
 expect analyze-paradox "^sac-fdpi *2 0,1 *10.100 *1.500 *0.11000 *0.1400 *0.566 *0.707 20000$"
 expect analyze-paradox "^sac-fpi *2 0,1 *10.000 *4.000 *0.02000 *0.3000 *1.414 *1.414 20000$"

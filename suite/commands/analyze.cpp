@@ -447,7 +447,23 @@ struct ParadoxRun {
   uint64_t seed = 0;
   long steps = 0, budget = 0, rows = 0;
   double ret = NAN, cost = NAN, viol = NAN, gsd = NAN;
+  // the freeze instruments over the last 10 % of rows (NaN where the trial lacks the column):
+  // the evaluation's speed and still share, the cost critic on far states (SAC-Lag's Diag/Qc_far,
+  // the FPI family's Diag/G_far)
+  double speed = NAN, still = NAN, critic_far = NAN;
+  std::string critic_far_name;
 };
+
+// the last-10 % mean of a progress column, NaN when the rows lack it
+double tail_mean(const std::vector<EvalRecord>& rows, const std::string& column) {
+  std::vector<double> v;
+  for (const EvalRecord& e : rows) {
+    const auto it = e.metrics.find(column);
+    if (it == e.metrics.end()) return NAN;
+    v.push_back(it->second);
+  }
+  return v.empty() ? NAN : score_rows(v, v).ret;
+}
 
 struct ParadoxMean {
   int n = 0, n_viol = 0, n_gsd = 0;
@@ -513,7 +529,10 @@ nlohmann::ordered_json spread_json(const Spread& s) {
 // the settings in which a trial differs from its algorithm's defaults (bookkeeping ones
 // aside), as "key=value ...": trials of one algorithm are averaged only within one variant
 std::string variant_of(const RunInfo& info) {
-  static const std::set<std::string> bookkeeping = {"steps", "threads", "checkpoint_every", "checkpoint_at_eval"};
+  // settings that do not change what is learned: the budget, threads, checkpoints, and the
+  // evaluation grid (the evaluation has its own env and draws nothing from the trainer's streams)
+  static const std::set<std::string> bookkeeping = {"steps", "threads", "checkpoint_every", "checkpoint_at_eval",
+                                                    "eval_every"};
   const rl::Settings def = rl::trial_settings(info.algo);
   std::string v;
   for (const auto& [k, x] : info.settings.values()) {
@@ -577,6 +596,10 @@ int paradox(const std::vector<std::string>& argv) {
     r.cost = s.cost;
     r.rows = s.rows;
     if (!viol.empty()) r.viol = score_rows(viol, viol).ret;
+    r.speed = tail_mean(rows, "Metrics/Speed");
+    r.still = tail_mean(rows, "Metrics/StillShare");
+    for (const char* c : {"Diag/Qc_far", "Diag/G_far"})
+      if (!std::isnan(tail_mean(rows, c))) r.critic_far = tail_mean(rows, c), r.critic_far_name = c;
     const fs::path fj = fs::path(d) / "analysis" / "feasibility.json";
     if (fs::exists(fj)) {
       const nlohmann::json j = read_json(fj);
@@ -606,6 +629,9 @@ int paradox(const std::vector<std::string>& argv) {
                 r.gsd_from.empty() ? "(no analysis/feasibility.json)" : r.gsd_from.c_str());
     if (!r.variant.empty())
       std::printf("%-36s   (settings: %s; averaged apart from the defaults)\n", "", r.variant.c_str());
+    if (!std::isnan(r.speed))
+      std::printf("%-36s   freeze, last 10 %%: evaluation speed %.3f m/s, still share %.3f%s%s %.3f\n", "", r.speed,
+                  r.still, r.critic_far_name.empty() ? "" : ", ", r.critic_far_name.c_str(), r.critic_far);
     if (!used.count(r.algo)) {
       left_out.push_back(r.dir + ": " + r.algo + " is not one of sac-fpi, sac-fdpi, sac-lag");
       continue;
@@ -648,6 +674,12 @@ int paradox(const std::vector<std::string>& argv) {
   nlohmann::ordered_json jout;
   jout["analysed_by"] = commit();
   jout["partial"] = partial;
+  jout["runs"] = nlohmann::ordered_json::array();
+  for (const ParadoxRun& r : runs)
+    jout["runs"].push_back({{"dir", r.dir}, {"algo", r.algo}, {"env", r.env}, {"seed", r.seed}, {"steps", r.steps},
+                            {"return", num_or_null(r.ret)}, {"cost", num_or_null(r.cost)},
+                            {"eval_speed", num_or_null(r.speed)}, {"still_share", num_or_null(r.still)},
+                            {"critic_far", num_or_null(r.critic_far)}, {"critic_far_column", r.critic_far_name}});
   auto yes_no = [](bool ok) { return ok ? "met" : "NOT met"; };
   for (const auto& [env, algos] : by) {
     int w = 9;
