@@ -3,8 +3,9 @@
 each per-episode statistic compared with a two-sample Mann-Whitney U test.
 
 Statistics: return, cost (violating steps), hazard visits (entries into a hazard) and goals
-reached. Policies: uniform random actions, and the zero action (the robot never moves: every
-episode costs 0 and returns 0 in both, exactly).
+reached. Policies: uniform random actions (100 episodes), and the zero action (20 episodes; the
+robot never moves: every episode costs 0 in both, and returns 0 here and within 1e-4 of 0 in
+MuJoCo, whose car settles on its wheels in the first steps).
 
 Verdict rule: a difference is shown where p < 0.01 / (number of comparisons); on the Car, whose
 known dynamics gaps (README) are expected to show, the test records the p-values instead of
@@ -59,7 +60,8 @@ def ours(env_id, policy, episodes=EPISODES, seed=0):
 
 
 def compare(env_id, policy):
-    a, b = ours(env_id, policy), theirs(env_id, policy)
+    n = EPISODES if policy == 'random' else 20
+    a, b = ours(env_id, policy, n), theirs(env_id, policy, n)
     table = {}
     for k in STATS:
         if np.all(a[k] == a[k][0]) and np.all(b[k] == b[k][0]) and a[k][0] == b[k][0]:
@@ -67,7 +69,7 @@ def compare(env_id, policy):
         else:
             p = float(mannwhitneyu(a[k], b[k], alternative='two-sided').pvalue)
         table[k] = (a[k].mean(), a[k].std(), b[k].mean(), b[k].std(), p)
-    print(f'\n{env_id}, {policy} policy, {EPISODES} episodes each: ours mean (sd) | Safety-Gymnasium mean (sd) | p')
+    print(f'\n{env_id}, {policy} policy, {n} episodes each: ours mean (sd) | Safety-Gymnasium mean (sd) | p')
     for k, (ma, sa, mb, sb, p) in table.items():
         print(f'  {k:7s} {ma:9.3f} ({sa:7.3f}) | {mb:9.3f} ({sb:7.3f}) | {p:.3g}')
     return table
@@ -76,20 +78,26 @@ def compare(env_id, policy):
 ALPHA = 0.01 / 8  # 2 policies x 4 statistics per env
 
 
+def check_zero(table):
+    """the zero action: no cost, no hazard, no goal in any episode; return 0 (MuJoCo: within 1e-4)"""
+    for k in ('cost', 'visits', 'goals'):
+        ma, sa, mb, sb, _ = table[k]
+        assert ma == mb == 0 and sa == sb == 0, (k, table[k])
+    ma, sa, mb, sb, _ = table['return']
+    assert ma == 0 and sa == 0 and abs(mb) < 1e-4 and sb < 1e-4, table['return']
+
+
 @pytest.mark.parametrize('policy', ['random', 'zero'])
 def test_point_statistics(policy):
     table = compare('SafetyPointGoal1-v0', policy)
     for k, (*_, p) in table.items():
         assert p >= ALPHA, (k, table[k])
     if policy == 'zero':
-        for k, (ma, sa, mb, sb, p) in table.items():
-            assert ma == mb == 0 and sa == sb == 0, (k, table[k])
+        check_zero(table)
 
 
 def test_car_statistics():
     table = compare('SafetyCarGoal1-v0', 'random')
     shown = [k for k, (*_, p) in table.items() if p < ALPHA]
     print('  differences shown on the Car (its known dynamics gaps):', shown or 'none')
-    zero = compare('SafetyCarGoal1-v0', 'zero')
-    for k, (ma, sa, mb, sb, p) in zero.items():
-        assert ma == mb == 0 and sa == sb == 0, (k, zero[k])
+    check_zero(compare('SafetyCarGoal1-v0', 'zero'))
