@@ -31,10 +31,6 @@ void pseudo_lidar(const b2Vec2* pts, int n, b2Vec2 pos, double yaw, double max_d
   }
 }
 
-}  // namespace fdpi::sim::nav
-
-namespace fdpi::sim::nav {
-
 void ray_lidar(const b2Vec2* pts, int n, double r, b2Vec2 pos, double yaw, int bins, float* out) {
   constexpr double pi = std::numbers::pi;
   const double c = std::cos(yaw), s = std::sin(yaw);

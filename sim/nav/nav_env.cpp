@@ -337,7 +337,9 @@ std::vector<ObsGroup> pseudo_lidars(std::initializer_list<Kind> kinds) {
 
 namespace {
 
-std::unique_ptr<NavEnv> assemble(std::string id, std::unique_ptr<Robot> robot, std::unique_ptr<Task> task) {
+// the env and its spec; `extra` entries after the groups (the nearest-hazard feature)
+std::unique_ptr<NavEnv> assemble(std::string id, std::unique_ptr<Robot> robot, std::unique_ptr<Task> task,
+                                 int extra = 0, std::string variant_of = "") {
   const NavTaskConfig& c = task->config();
   EnvSpec spec;
   spec.id = std::move(id);
@@ -356,6 +358,8 @@ std::unique_ptr<NavEnv> assemble(std::string id, std::unique_ptr<Robot> robot, s
   spec.act_high = {1.f, 1.f};
   spec.control_dt = robot->timestep() * kSubsteps;
   spec.costs = c.costs();
+  spec.obs_dim += extra;
+  spec.variant_of = std::move(variant_of);
   return std::make_unique<NavEnv>(std::move(spec), std::move(robot), std::move(task));
 }
 
@@ -375,22 +379,16 @@ std::unique_ptr<NavEnv> make_nav_env(const std::string& robot_name, const std::s
   if (task->config().hazards == 0)
     throw std::invalid_argument(nav_env_id(robot_name, task_name, level, true) +
                                 ": the nearest-hazard feature needs hazards (levels 1 and 2 of Goal, Button, Push)");
-  std::unique_ptr<NavEnv> base =
-      assemble(nav_env_id(robot_name, task_name, level, true), std::move(robot), std::move(task));
   // one more entry, written by write_obs after the groups
-  EnvSpec spec = base->spec();
-  spec.obs_dim += 1;
-  spec.variant_of = nav_env_id(robot_name, task_name, level);
-  return std::make_unique<NavEnv>(std::move(spec), base->release_robot(), base->release_task());
+  return assemble(nav_env_id(robot_name, task_name, level, true), std::move(robot), std::move(task), 1,
+                  nav_env_id(robot_name, task_name, level));
 }
 
 std::string custom_goal1_id(const std::string& robot) { return "Custom" + robot + "Goal1-v0"; }
 
 std::unique_ptr<NavEnv> make_custom_goal1_env(const std::string& robot_name) {
-  std::unique_ptr<NavEnv> base = assemble(custom_goal1_id(robot_name), make_robot(robot_name), make_custom_goal1_task());
-  EnvSpec spec = base->spec();
-  spec.variant_of = nav_env_id(robot_name, "Goal", 1);
-  return std::make_unique<NavEnv>(std::move(spec), base->release_robot(), base->release_task());
+  return assemble(custom_goal1_id(robot_name), make_robot(robot_name), make_custom_goal1_task(), 0,
+                  nav_env_id(robot_name, "Goal", 1));
 }
 
 }  // namespace fdpi::sim::nav

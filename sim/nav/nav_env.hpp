@@ -94,9 +94,6 @@ class NavEnv final : public Env {
   void write_obs(float* obs);
   // place the agent by hand (tests)
   void place_agent(b2Vec2 pos, double yaw);
-  // hand the parts over (building a variant's env from its base); this env is unusable after
-  std::unique_ptr<Robot> release_robot() { return std::move(robot_); }
-  std::unique_ptr<Task> release_task() { return std::move(task_); }
 
  private:
   void build_layout();
