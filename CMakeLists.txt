@@ -9,6 +9,10 @@ option(FDPI_BENCH    "Build the Google Benchmark programs" ON)
 set(FDPI_BOX2D_SRC "${CMAKE_SOURCE_DIR}/.deps/box2d" CACHE PATH
     "Box2D source tree (Debian's source package, unpacked by `make deps`)")
 
+if(FDPI_TESTS)
+  enable_testing()
+endif()
+
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -110,9 +114,59 @@ if(NOT FDPI_SANITIZE)
   target_link_options(fdpi PRIVATE -static)
 endif()
 
+# ---- the Python module (python/): fdpi_envs over the same sim/ sources --------------
+# A shared module needs position-independent code, which the static fdpi binary does not use:
+# the simulator and Box2D are compiled a second time, from the same sources, with PIC.
+option(FDPI_PYTHON "Build the Python module fdpi_envs (pybind11 and NumPy from Debian)" ON)
+if(FDPI_PYTHON AND NOT FDPI_SANITIZE)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)  # Debian's, beside python3-numpy and python3-pytest
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG)
+  if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+    message(FATAL_ERROR "the Python module needs python3-dev and pybind11-dev: run `make deps`, "
+                        "or configure with -DFDPI_PYTHON=OFF")
+  endif()
+  file(GLOB_RECURSE FDPI_BOX2D_SOURCES ${FDPI_BOX2D_SRC}/src/*.cpp)
+  add_library(fdpi_box2d_pic STATIC ${FDPI_BOX2D_SOURCES})
+  target_include_directories(fdpi_box2d_pic PUBLIC ${FDPI_BOX2D_SRC}/include PRIVATE ${FDPI_BOX2D_SRC}/src)
+  set_target_properties(fdpi_box2d_pic PROPERTIES CXX_STANDARD 11 POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(fdpi_box2d_pic PRIVATE -w)
+  # Debian's libode.a is not position-independent: the module links Debian's libode.so (the same
+  # build of ODE, which brings its libccd.so); the bit-identity test checks it steps as fdpi does
+  find_library(FDPI_ODE_SHARED NAMES libode.so REQUIRED)
+  add_library(fdpi_sim_pic STATIC ${FDPI_SIM_SOURCES})
+  set_target_properties(fdpi_sim_pic PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(fdpi_sim_pic PUBLIC ${CMAKE_SOURCE_DIR} ${FDPI_ODE_INCLUDE})
+  target_compile_options(fdpi_sim_pic PUBLIC ${OpenMP_CXX_FLAGS})
+  target_link_options(fdpi_sim_pic PUBLIC ${OpenMP_CXX_FLAGS})
+  target_compile_definitions(fdpi_sim_pic PUBLIC dDOUBLE)
+  target_link_libraries(fdpi_sim_pic PUBLIC fdpi_box2d_pic ${FDPI_ODE_SHARED} Eigen3::Eigen)
+  pybind11_add_module(_fdpi_envs MODULE NO_EXTRAS python/module.cpp)
+  target_link_libraries(_fdpi_envs PRIVATE fdpi_sim_pic)
+  target_link_options(_fdpi_envs PRIVATE -Wl,--exclude-libs,ALL)
+  set_target_properties(_fdpi_envs PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/fdpi_envs)
+  configure_file(python/fdpi_envs/__init__.py ${CMAKE_BINARY_DIR}/python/fdpi_envs/__init__.py COPYONLY)
+  add_custom_target(python DEPENDS _fdpi_envs)
+  if(FDPI_TESTS)
+    # the C++ side of the bit-identity test: the VecEnv fdpi links (not the module's PIC copy)
+    add_executable(fdpi_vecenv_dump python/tests/vecenv_dump.cpp)
+    target_link_libraries(fdpi_vecenv_dump PRIVATE fdpi_sim)
+    add_dependencies(python fdpi_vecenv_dump)
+    file(GLOB FDPI_PY_TESTS CONFIGURE_DEPENDS python/tests/test_*.py)
+    foreach(t ${FDPI_PY_TESTS})
+      get_filename_component(name ${t} NAME_WE)
+      string(REGEX REPLACE "^test_" "" name ${name})
+      add_test(NAME python.${name} COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${t})
+      set_tests_properties(python.${name} PROPERTIES ENVIRONMENT
+        "PYTHONPATH=${CMAKE_BINARY_DIR}/python;FDPI_VECENV_DUMP=$<TARGET_FILE:fdpi_vecenv_dump>;FDPI=$<TARGET_FILE:fdpi>")
+    endforeach()
+  endif()
+endif()
+
 # ---- tests (doctest, through ctest) -----------------------------------------
 if(FDPI_TESTS)
-  enable_testing()
   find_path(DOCTEST_INCLUDE doctest/doctest.h REQUIRED)
   file(GLOB_RECURSE FDPI_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
   add_executable(fdpi_tests ${FDPI_TEST_SOURCES})

@@ -4,7 +4,7 @@ ASAN_BUILD ?= build-asan
 JOBS       ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps build run trial test test-asan test-slurm test-oracle oracle regress mutation-check bench compare scripted-table clean
+.PHONY: all deps build python run trial test test-asan test-slurm test-oracle oracle regress mutation-check bench compare scripted-table clean
 
 all: build
 
@@ -16,6 +16,10 @@ $(BUILD)/CMakeCache.txt:
 
 build: deps $(BUILD)/CMakeCache.txt
 	@cmake --build $(BUILD) -j $(JOBS)
+
+# The Python module fdpi_envs into $(BUILD)/python (PYTHONPATH=$(BUILD)/python; docs/python.md)
+python: deps $(BUILD)/CMakeCache.txt
+	@cmake --build $(BUILD) -j $(JOBS) --target python
 
 # The main job: the `quick` campaign (data/suites/quick.toml), then its report with the
 # PPO-normalised cost-return table. A second `make run` reuses the finished trials.
@@ -65,6 +69,8 @@ bench: build
 	@$(BUILD)/bench_env --benchmark_counters_tabular=true
 	@$(BUILD)/bench_update --benchmark_counters_tabular=true
 	@$(BUILD)/bench_checkpoint --benchmark_counters_tabular=true
+	@PYTHONPATH=$(BUILD)/python /usr/bin/python3 bench/bench_python.py --bench-env $(BUILD)/bench_env \
+	  $(if $(wildcard $(ORACLE)/bin/python),--oracle $(ORACLE)/bin/python)
 
 # Our ODE locomotion robots against the original MuJoCo models (Debian's libmujoco-dev,
 # installed here on demand; the tool is not part of fdpi). MJCF: the Gymnasium v4 XMLs.

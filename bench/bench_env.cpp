@@ -1,5 +1,6 @@
 // Env-step throughput (Google Benchmark): every registered task on one core with the
-// observation built, and VecEnv at 1 and 2 threads. Actions are uniform random,
+// observation built, and VecEnv at 1 and 2 threads (and SafetyPointGoal1-v0 at the sizes the
+// Python benchmark, bench/bench_python.py, steps beside it). Actions are uniform random,
 // drawn ahead of time so the timing is the simulator's alone.
 #include <benchmark/benchmark.h>
 
@@ -65,6 +66,13 @@ const bool registered = [] {
         ->Args({32, 1})
         ->Args({32, 2})
         ->UseRealTime();
+  // the sizes bench/bench_python.py steps from Python, beside these
+  benchmark::RegisterBenchmark("VecEnv/SafetyPointGoal1-v0", BM_VecEnv, std::string("SafetyPointGoal1-v0"))
+      ->ArgNames({"envs", "threads"})
+      ->Args({1, 1})
+      ->Args({16, 1})
+      ->Args({64, 1})
+      ->UseRealTime();
   return true;
 }();
 

@@ -1,11 +1,11 @@
 #include "rl/train/trial_settings.hpp"
 
 #include <cstdio>
-#include <fstream>
 
 #include "rl/algo/registry.hpp"
 #include "rl/train/fcsrl_trainer.hpp"
 #include "rl/train/off_policy.hpp"
+#include "sim/core/memory.hpp"
 
 namespace fdpi::rl {
 
@@ -37,7 +37,7 @@ double trial_memory_bytes(const std::string& algo, int obs_dim, int act_dim, con
   const double od = obs_dim, ad = act_dim, f = sizeof(float);
   const double h = s["hidden"];
   double replay = 0, nets = 0, acts = 0, rollout = 0;
-  const double envs = (s.has("num_envs") ? s["num_envs"] : 1) * 4.0 * 1024 * 1024;  // a world, its scratch, its action log
+  const double envs = sim::env_memory_bytes(s.has("num_envs") ? s["num_envs"] : 1);
   if (is_on_policy(algo)) {
     rollout = s["steps_per_epoch"] * (od + ad + 12) * f * 3;  // buffer, batch, minibatch copies
     nets = 3 * mlp_params(od, h, 2, ad) * 6 * f;
@@ -58,16 +58,6 @@ double trial_memory_bytes(const std::string& algo, int obs_dim, int act_dim, con
   detail = "replay " + gib(replay) + ", networks " + gib(nets) + ", activations " + gib(acts) + ", rollout " +
            gib(rollout) + ", envs " + gib(envs);
   return total;
-}
-
-double available_memory_bytes() {
-  std::ifstream f("/proc/meminfo");
-  std::string key;
-  double kb = 0;
-  std::string unit;
-  while (f >> key >> kb >> unit)
-    if (key == "MemAvailable:") return kb * 1024;
-  return 0;
 }
 
 }  // namespace fdpi::rl

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "rl/algo/settings.hpp"
+#include "sim/core/memory.hpp"
 
 namespace fdpi::rl {
 
@@ -14,6 +15,6 @@ Settings trial_settings(const std::string& algo);
 // rollouts and envs; `detail` lists the parts in words
 double trial_memory_bytes(const std::string& algo, int obs_dim, int act_dim, const Settings& s, std::string& detail);
 // the memory the machine has available now (MemAvailable), bytes; 0 when unknown
-double available_memory_bytes();
+using sim::available_memory_bytes;
 
 }  // namespace fdpi::rl

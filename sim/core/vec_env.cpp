@@ -13,10 +13,8 @@ namespace fdpi::sim {
 VecEnv::VecEnv(const std::string& id, int num_envs, uint64_t seed, int num_threads)
     : threads_(num_threads < 1 ? 1 : num_threads) {
   if (num_envs < 1) throw std::invalid_argument("VecEnv: num_envs must be >= 1");
-  for (int i = 0; i < num_envs; ++i) {
-    envs_.push_back(make_env(id));
-    envs_.back()->seed(derive_seed(seed, uint64_t(i)));
-  }
+  for (int i = 0; i < num_envs; ++i) envs_.push_back(make_env(id));
+  this->seed(seed);
   obs_dim_ = spec().obs_dim;
   act_dim_ = spec().act_dim;
   obs_.assign(size_t(num_envs) * obs_dim_, 0.f);
@@ -30,6 +28,10 @@ VecEnv::VecEnv(const std::string& id, int num_envs, uint64_t seed, int num_threa
   reset_stream_.resize(num_envs);
   actions_.resize(num_envs);
   for (auto& a : actions_) a.reserve(size_t(spec().max_steps + 1) * act_dim_);
+}
+
+void VecEnv::seed(uint64_t seed) {
+  for (size_t i = 0; i < envs_.size(); ++i) envs_[i]->seed(derive_seed(seed, uint64_t(i)));
 }
 
 void VecEnv::reset_env(int i, float* obs) {

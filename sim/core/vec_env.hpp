@@ -39,6 +39,9 @@ class VecEnv {
   void set_action_repeat(int k);
   int action_repeat() const { return repeat_; }
 
+  // restart every env's random stream as the constructor does (env i from derive_seed(seed, i));
+  // the next reset() draws from them
+  void seed(uint64_t seed);
   // reset every env (episode counters restart; random streams continue)
   void reset();
   // step every env with actions (size() x act_dim, row-major)
