@@ -8,7 +8,7 @@ Safety-Gymnasium's vector env (MuJoCo) when a Python that has it is given.
 
 Actions are uniform random, drawn ahead of time (256 batches, cycled), as bench_env draws them,
 so each column times the env and its binding, not the random numbers. One thread everywhere.
-Each Python figure is the median of three timed runs of at least --min-time seconds.
+Every figure is the median of three timed runs of at least --min-time seconds.
 """
 import argparse
 import json
@@ -58,9 +58,13 @@ def cpu_model():
 def cpp_rates(bench_env, sizes, min_time):
     pattern = "^VecEnv/%s/envs:(%s)/threads:1/" % (ENV_ID, "|".join(str(n) for n in sizes))
     out = subprocess.run([bench_env, "--benchmark_filter=" + pattern, "--benchmark_format=json",
-                          "--benchmark_min_time=%g" % min_time], check=True, capture_output=True, text=True).stdout
+                          "--benchmark_min_time=%g" % min_time, "--benchmark_repetitions=3",
+                          "--benchmark_report_aggregates_only=true"],
+                         check=True, capture_output=True, text=True).stdout
     rates = {}
     for b in json.loads(out)["benchmarks"]:
+        if b.get("aggregate_name") != "median":
+            continue
         n = int(b["name"].split("envs:")[1].split("/")[0])
         rates[n] = b["env_steps/s"]
     missing = [n for n in sizes if n not in rates]

@@ -7,10 +7,10 @@
 //   trajectories RUN_DIR Figure 5: primal and dual policies from the same start state
 //   cost-fit RUN_DIR     does a network of G's shape generalise the one-step cost, from the
 //                        whole observation, the hazard lidar only, its largest bin, or the rest?
-//   paradox RUN_DIR...   issue 12's verdict: FPI, FDPI and SAC-Lag over seeds, the paper's
+//   paradox RUN_DIR...   the paradox verdict: FPI, FDPI and SAC-Lag over seeds, the paper's
 //                        four comparisons (Figures 3 and 4, Table 2's pattern)
 //   g-fit RUN_DIR        policy evaluation of G alone on a checkpoint's replay, the policy
-//                        fixed, for each twin reduction of the target (issue 12's diagnosis)
+//                        fixed, for each twin reduction of the target (the paradox diagnosis)
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
@@ -439,7 +439,7 @@ int violation(const std::vector<std::string>& argv) {
   return 0;
 }
 
-// The issue-12 verdict ("what counts as reproduced"): per env, the SAC-FPI, SAC-FDPI and
+// The paradox verdict ("what counts as reproduced"): per env, the SAC-FPI, SAC-FDPI and
 // SAC-Lag trials' last-10 % scores, replay violation share and learned-G error sd (from each
 // trial's analysis/feasibility.json), averaged over seeds, and the paper's four comparisons
 struct ParadoxRun {
@@ -615,7 +615,7 @@ int paradox(const std::vector<std::string>& argv) {
     runs.push_back(r);
   }
 
-  std::printf("fdpi commit %s\nIssue 12's comparison: last 10 %% of the evaluation rows of each trial, the replay's "
+  std::printf("fdpi commit %s\nThe paradox comparison: last 10 %% of the evaluation rows of each trial, the replay's "
               "violation share over the last 10 %% of rows (Figure 3), the learned-G error sd from "
               "analysis/feasibility.json (Figure 4)\n",
               commit());
