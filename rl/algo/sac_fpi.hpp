@@ -167,7 +167,7 @@ class SacFpi : public OffPolicyAlgorithm<S> {
     m.put("CriticalBand", std::exp(log_cg_.value));
     m.put("Lambda1", lam1_.value);
     m.put("Lambda2", lam2_.value);
-    // diagnostics of the feasibility estimate (issue: the paradox instruments): the twin
+    // diagnostics of the feasibility estimate (the paradox instruments): the twin
     // disagreement of the G target, the bias of its max over the mean (= half the gap), and
     // the mean max G at the new actions on cost-free states far from every hazard (whose
     // true G is near 0)
