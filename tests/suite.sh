@@ -143,6 +143,45 @@ bash -n "$sb" || say "the sbatch script is not valid bash"
 "$F" suite slurm smoke --out "$tmp/sl" --time soon > "$tmp/sl2" 2>&1
 [ $? -eq 2 ] && grep -q "must be a Slurm time" "$tmp/sl2" || { say "a bad --time was not refused"; cat "$tmp/sl2"; }
 
+# kill -9 of the suite while a trial runs: the trial stops with it (its parent-death signal:
+# SIGTERM, a checkpoint), the lock is not held by it, and an immediate rerun waits for it, resumes
+# it and completes every trial once with the rows of an uninterrupted run
+cat > "$tmp/crash.toml" <<'TOML'
+name = "crash"
+algos = ["sac-lag"]
+envs = ["SafetyPointGoal1-v0"]
+seeds = [0, 1]
+steps = 6000
+normaliser = "sac-lag"
+[set]
+hidden = 32
+batch = 32
+warmup = 1000
+eval_every = 1000
+eval_episodes = 1
+checkpoint_at_eval = 1
+TOML
+"$F" suite run "$tmp/crash.toml" --out "$tmp/kref" --jobs 1 > "$tmp/kref.txt" 2>&1 || { say "crash campaign (reference)"; cat "$tmp/kref.txt"; }
+"$F" suite run "$tmp/crash.toml" --out "$tmp/k" --jobs 1 > "$tmp/k1.txt" 2>&1 &
+suite_pid=$!
+for i in $(seq 1 600); do  # until the first trial has two evaluation rows
+  p=$(ls "$tmp"/k/sac-lag-*-s0-*/progress.csv 2>/dev/null | head -n 1)
+  [ -n "$p" ] && [ "$(wc -l < "$p")" -ge 3 ] && break
+  sleep 0.05
+done
+kill -9 $suite_pid; wait $suite_pid 2>/dev/null
+"$F" suite run "$tmp/crash.toml" --out "$tmp/k" --jobs 1 > "$tmp/k2.txt" 2>&1 || { say "rerun after kill -9 of the suite"; cat "$tmp/k2.txt"; }
+grep -q "taking over .suite.lock from suite pid $suite_pid" "$tmp/k2.txt" || { say "kill -9: the lock's takeover not reported"; cat "$tmp/k2.txt"; }
+grep -q "2 trials; 0 finished already, 2 to run (1 resumed" "$tmp/k2.txt" || { say "kill -9: the running trial was not resumed"; cat "$tmp/k2.txt"; }
+grep -q "campaign crash: 2 run, 0 failed" "$tmp/k2.txt" || { say "kill -9: not every trial ran"; cat "$tmp/k2.txt"; }
+d0=$(ls -d "$tmp"/k/sac-lag-*-s0-*)
+grep -q "interrupted: checkpoint written" "$d0/log.txt" || { say "kill -9: the trial did not checkpoint on its suite's death"; cat "$d0/log.txt"; }
+for d in "$tmp"/kref/sac-lag-*; do
+  b=$(basename "$d")
+  diff <(rows "$d/progress.csv") <(rows "$tmp/k/$b/progress.csv") > /dev/null || say "kill -9: $b's rows differ from the uninterrupted run"
+done
+[ "$(grep -c '^6000,' "$d0/progress.csv")" -eq 1 ] || say "kill -9: the resumed trial's last row is not there exactly once"
+
 # bad campaign files
 printf 'name = "x"\nalgos = ["ppo"]\nenvs = ["SafetyPointGoal1-v0"]\nseeds = 1\nsteps = 10\nwidth = 3\n' > "$tmp/bad.toml"
 "$F" suite show "$tmp/bad.toml" > "$tmp/bad" 2>&1

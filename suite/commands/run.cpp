@@ -10,6 +10,7 @@
 // shows as interrupted). fdpi algos: the algorithms with their settings.
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/prctl.h>
 #include <unistd.h>
 
 #include <Eigen/Core>
@@ -85,7 +86,7 @@ struct Status {
 // process dies, kill -9 included): the test of "is this trial still running"
 int lock_run_dir(const fs::path& dir) {
   const fs::path p = dir / ".lock";
-  const int fd = ::open(p.c_str(), O_RDWR | O_CREAT, 0644);
+  const int fd = ::open(p.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0) throw std::runtime_error("cannot create " + p.string() + ": " + std::strerror(errno));
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     ::close(fd);
@@ -316,6 +317,12 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
   g_signal = 0;
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
+  // a trial of `fdpi suite run` stops with its suite, kill -9 included: SIGTERM when the parent
+  // dies (a checkpoint, then exit 143; the next suite run resumes it)
+  if (const char* suite_pid = std::getenv("FDPI_SUITE_PID")) {
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != pid_t(std::atol(suite_pid))) std::raise(SIGTERM);  // it is gone already
+  }
   st.write("running", "");
   std::printf("%s %s on %s, seed %llu, %ld steps -> %s\n", resume ? "resume" : "run", algo.c_str(), env_id.c_str(),
               (unsigned long long)seed, long(s["steps"]), out.c_str());

@@ -104,6 +104,59 @@ struct Running {
   std::chrono::steady_clock::time_point start;
 };
 
+// The campaign folder's lock: an flock on DIR/.suite.lock, which the kernel releases when the
+// suite dies (kill -9 included). Close-on-exec, so that no trial inherits it and outlives the
+// suite holding it. The file names its holder (pid, host, start), for the message of a refused
+// second campaign and for the note when a rerun takes over from a suite that is gone.
+int take_suite_lock(const fs::path& path, const std::string& what) {
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot open " + path.string() + ": " + std::strerror(errno));
+  std::string holder;
+  {
+    char buf[512] = {0};
+    const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
+    if (n > 0) holder.assign(buf, size_t(n));
+    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+  }
+  const long holder_pid = holder.rfind("pid ", 0) == 0 ? std::atol(holder.c_str() + 4) : 0;
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd);
+    std::string msg = "fdpi suite run: another campaign is running in " + path.parent_path().string() + what;
+    if (!holder.empty()) msg += " (" + holder + ")";
+    if (holder_pid > 0 && ::kill(pid_t(holder_pid), 0) != 0 && errno == ESRCH)
+      msg += "; that suite is gone, but a process it started still holds " + path.string() +
+             " (`fuser " + path.string() + "` names it)";
+    throw UsageError(msg);
+  }
+  if (holder_pid > 0 && holder_pid != long(getpid()) && ::kill(pid_t(holder_pid), 0) != 0 && errno == ESRCH)
+    std::printf("taking over %s from suite pid %ld, which is gone (killed, or its machine stopped); "
+                "its interrupted trials are resumed\n", path.filename().c_str(), holder_pid);
+  char host[256] = {0};
+  gethostname(host, sizeof host - 1);
+  std::string mine = "pid ";
+  mine += std::to_string(long(getpid()));
+  mine += " on ";
+  mine += host;
+  mine += " since ";
+  mine += utc_now();
+  mine += '\n';
+  if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, mine.data(), mine.size(), 0) != ssize_t(mine.size()))
+    std::fprintf(stderr, "warning: cannot write the holder into %s: %s\n", path.c_str(), std::strerror(errno));
+  return fd;
+}
+
+// A trial still marked running when its campaign starts: after `kill -9` of a suite, its
+// trials receive SIGTERM (their parent-death signal), write a checkpoint and stop, which takes
+// a moment. Wait for that (up to `seconds`) instead of refusing the rerun.
+bool wait_until_stopped(const fs::path& dir, double seconds) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (run_dir_locked(dir)) {
+    if (std::chrono::steady_clock::now() > until) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return true;
+}
+
 int run(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi suite run: name a campaign (NAME or FILE.toml)");
   const Campaign c = load_campaign(campaign_path(argv[0]));
@@ -120,10 +173,9 @@ int run(const std::vector<std::string>& argv) {
   if (ec) throw UsageError("fdpi suite run: cannot create " + out.string() + ": " + ec.message());
   // one campaign (or one shard of it) per folder at a time
   const std::string lock_name = shard ? ".suite.shard-" + shard->label() + ".lock" : ".suite.lock";
-  const int lock = ::open((out / lock_name).c_str(), O_RDWR | O_CREAT, 0644);
-  if (lock < 0 || ::flock(lock, LOCK_EX | LOCK_NB) != 0)
-    throw UsageError(std::string("fdpi suite run: another campaign is running in ") + out.string() +
-                     (shard ? " (shard " + std::to_string(shard->index) + "/" + std::to_string(shard->count) + ")" : ""));
+  const int lock = take_suite_lock(out / lock_name, shard ? " (shard " + std::to_string(shard->index) + "/" +
+                                                               std::to_string(shard->count) + ")"
+                                                         : "");
   {  // the campaign file beside its trials (atomically: the shards of a job array write it at once)
     std::ifstream src(c.file);
     std::stringstream text;
@@ -152,6 +204,7 @@ int run(const std::vector<std::string>& argv) {
 
   // decide each trial's fate
   std::vector<size_t> pending;
+  std::vector<std::string> failed_list;
   std::vector<bool> resume(c.trials.size(), false);
   int skipped = 0, other_version = 0, failed_before = 0;
   for (size_t i = 0; i < c.trials.size(); ++i) {
@@ -175,11 +228,23 @@ int run(const std::vector<std::string>& argv) {
         pending.push_back(i);
       } else {
         ++failed_before;
+        failed_list.push_back(t.folder() + ": " + reason + " (failed earlier)");
         import_folder(store, dir, t.id, c.name);
         std::printf("failed earlier (not rerun; --retry-failed reruns): %s: %s\n", t.folder().c_str(), reason.c_str());
       }
     } else if (st == "running") {
-      throw UsageError("fdpi suite run: " + dir.string() + " is being run by another process");
+      std::printf("waiting for %s to stop (a trial of a suite that ended; it checkpoints on SIGTERM)\n",
+                  t.folder().c_str());
+      std::fflush(stdout);
+      if (!wait_until_stopped(dir, 120))
+        throw UsageError("fdpi suite run: " + dir.string() + " is being run by another process (still after 120 s)");
+      resume[i] = trial_state(dir, commit_of, reason) == "interrupted";
+      if (!resume[i] && trial_state(dir, commit_of, reason) == "finished") {
+        ++skipped;
+        import_folder(store, dir, t.id, c.name);
+        continue;
+      }
+      pending.push_back(i);
     } else {
       resume[i] = st == "interrupted";
       pending.push_back(i);
@@ -207,6 +272,15 @@ int run(const std::vector<std::string>& argv) {
   double est_total = 0, est_done = 0;
   for (size_t i : pending) est_total += trial_core_seconds(c.trials[i]);
   const auto t0 = std::chrono::steady_clock::now();
+  // the trials' environment: ours, and FDPI_SUITE_PID, by which a trial knows to stop with its
+  // suite (run.cpp sets its parent-death signal)
+  std::vector<std::string> env_strings;
+  for (char** e = environ; *e; ++e)
+    if (std::strncmp(*e, "FDPI_SUITE_PID=", 15) != 0) env_strings.push_back(*e);
+  env_strings.push_back("FDPI_SUITE_PID=" + std::to_string(long(getpid())));
+  std::vector<char*> child_env;
+  for (auto& e : env_strings) child_env.push_back(e.data());
+  child_env.push_back(nullptr);
   auto spawn = [&](size_t i) {
     const TrialSpec& t = c.trials[i];
     const fs::path dir = out / t.folder();
@@ -234,7 +308,7 @@ int run(const std::vector<std::string>& argv) {
     posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
     posix_spawnattr_setpgroup(&attr, 0);
     pid_t pid = 0;
-    const int rc = posix_spawn(&pid, self.c_str(), &fa, &attr, cargs.data(), environ);
+    const int rc = posix_spawn(&pid, self.c_str(), &fa, &attr, cargs.data(), child_env.data());
     posix_spawnattr_destroy(&attr);
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) throw std::runtime_error("cannot start a trial: " + std::string(std::strerror(rc)));
@@ -294,6 +368,7 @@ int run(const std::vector<std::string>& argv) {
       ++failures;
       std::string commit_of, reason;
       trial_state(dir, commit_of, reason);
+      failed_list.push_back(t.folder() + ": " + reason);
       std::printf("FAILED %s (exit %d): %s (log: %s)\n", t.folder().c_str(), code, reason.c_str(),
                   (dir / "log.txt").c_str());
     }
@@ -307,6 +382,12 @@ int run(const std::vector<std::string>& argv) {
   }
   std::printf("campaign %s: %zu run, %d failed (%d failed earlier); results in %s\n", c.name.c_str(), done, failures,
               failed_before, (out / store_file(shard)).c_str());
+  if (failures + failed_before > 0) {
+    // not a success: the store lacks these trials' scores (exit 1; --retry-failed reruns them)
+    std::printf("%d trial(s) failed:\n", failures + failed_before);
+    for (const std::string& f : failed_list) std::printf("  %s\n", f.c_str());
+    return 1;
+  }
   return 0;
 }
 
