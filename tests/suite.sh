@@ -186,6 +186,22 @@ done
 printf 'name = "x"\nalgos = ["ppo"]\nenvs = ["SafetyPointGoal1-v0"]\nseeds = 1\nsteps = 10\nwidth = 3\n' > "$tmp/bad.toml"
 "$F" suite show "$tmp/bad.toml" > "$tmp/bad" 2>&1
 [ $? -eq 2 ] && grep -q "bad.toml:6: unknown key 'width'" "$tmp/bad" || { say "bad campaign"; cat "$tmp/bad"; }
+# names are identifiers, never paths; sizes are bounded before any work
+for name in '../escape' 'a/b' '.hidden' '' "$(head -c 100 /dev/zero | tr '\0' x)"; do
+  printf 'name = "%s"\nalgos = ["ppo"]\nenvs = ["SafetyPointGoal1-v0"]\nseeds = 1\nsteps = 10\n' "$name" > "$tmp/name.toml"
+  "$F" suite run "$tmp/name.toml" --out "$tmp/nm" > "$tmp/nm.txt" 2>&1
+  [ $? -eq 2 ] && grep -q "name must be 1-64 letters, digits" "$tmp/nm.txt" || { say "campaign name '$name' not refused"; cat "$tmp/nm.txt"; }
+  "$F" suite slurm "$tmp/name.toml" --out "$tmp/nm2" > "$tmp/nm.txt" 2>&1
+  [ $? -eq 2 ] || say "suite slurm: campaign name '$name' not refused"
+done
+[ ! -e "$tmp/escape" ] && [ ! -e "$tmp/nm" ] || say "a refused campaign wrote something"
+head -c 2000000 /dev/zero | tr '\0' x > "$tmp/huge.toml"
+"$F" suite show "$tmp/huge.toml" > "$tmp/huge.txt" 2>&1
+[ $? -eq 2 ] && grep -q "a campaign file is at most 1048576 bytes" "$tmp/huge.txt" || { say "a 2 MB campaign file not refused"; head -c 300 "$tmp/huge.txt"; }
+printf 'name = "big"\nalgos = ["sac-fdpi"]\nenvs = ["SafetyPointGoal1-v0"]\nseeds = 10000\nsteps = 10\n[sweep]\nepsilon = [%s]\n' \
+  "$(seq -s, 0.001 0.001 0.1)" > "$tmp/big.toml"
+timeout 10 "$F" suite show "$tmp/big.toml" > "$tmp/big.txt" 2>&1
+[ $? -eq 2 ] && grep -q "the grid has 1000000 trials" "$tmp/big.txt" || { say "a 10^6-trial grid not refused at once"; cat "$tmp/big.txt"; }
 "$F" suite show nothing-like-this > "$tmp/bad2" 2>&1
 [ $? -eq 2 ] && grep -q "no campaign 'nothing-like-this'" "$tmp/bad2" || { say "unknown campaign"; cat "$tmp/bad2"; }
 

@@ -1,6 +1,7 @@
 #include "suite/campaign/campaign.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -98,6 +99,9 @@ std::string trial_id(const std::string& algo, const std::string& env, uint64_t s
 
 Campaign parse_campaign(const std::string& text, const std::string& file) {
   const Ctx c{file};
+  if (text.size() > kMaxCampaignBytes)
+    throw CampaignError(file + ": " + std::to_string(text.size()) + " bytes; a campaign file is at most " +
+                        std::to_string(kMaxCampaignBytes) + " bytes");
   toml::table root;
   try {
     root = toml::parse(text, file);
@@ -124,8 +128,25 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
     return *n;
   };
   k.name = str_of(c, need("name"), "name");
+  // the name becomes folder and file names (runs/suite-NAME, NAME.sbatch): an identifier, never a path
+  {
+    const bool ok = !k.name.empty() && k.name.size() <= kMaxNameLength && std::isalnum((unsigned char)k.name[0]) &&
+                    std::all_of(k.name.begin(), k.name.end(), [](char ch) {
+                      return std::isalnum((unsigned char)ch) || ch == '-' || ch == '_' || ch == '.';
+                    });
+    if (!ok)
+      c.fail(&need("name"), "name must be 1-" + std::to_string(kMaxNameLength) +
+                                " letters, digits, '-', '_' or '.', starting with a letter or digit (it names "
+                                "folders and files; got " +
+                                (k.name.size() > 80 ? "a name of " + std::to_string(k.name.size()) + " characters"
+                                                    : "'" + k.name + "'") +
+                                ")");
+  }
   if (root.get("purpose")) k.purpose = str_of(c, *root.get("purpose"), "purpose");
   if (root.get("estimate")) k.estimate = str_of(c, *root.get("estimate"), "estimate");
+  if (k.purpose.size() > kMaxTextLength || k.estimate.size() > kMaxTextLength)
+    c.fail(root.get(k.purpose.size() > kMaxTextLength ? "purpose" : "estimate"),
+           "purpose and estimate are at most " + std::to_string(kMaxTextLength) + " characters");
   k.algos = strings_of(c, need("algos"), "algos");
   k.envs = strings_of(c, need("envs"), "envs");
   {
@@ -236,6 +257,14 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
       }
     }
   }
+  // the grid's size, before any of it is built
+  {
+    double n = double(k.algos.size()) * double(k.envs.size()) * double(k.seeds.size());
+    for (const auto& [key, vals] : k.sweep) n *= double(vals.size());
+    if (n > double(kMaxTrials))
+      throw CampaignError(file + ": the grid has " + num(n) + " trials (algos x envs x seeds x sweep values); a "
+                          "campaign holds at most " + std::to_string(kMaxTrials) + " (split it into several)");
+  }
   // the sweep's combinations (one empty combination without a sweep)
   std::vector<std::map<std::string, double>> combos(1);
   for (const auto& [key, vals] : k.sweep) {
@@ -248,6 +277,7 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
       }
     combos = next;
   }
+  std::set<std::string> ids;
   for (const auto& algo : k.algos) {
     const rl::Settings base = rl::trial_settings(algo);
     auto apply = [&](std::map<std::string, double>& into, const std::map<std::string, double>& from, bool strict,
@@ -291,8 +321,7 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
         t.sets = sets;
         t.id = trial_id(algo, env, seed, steps, sets);
         // an algorithm without a swept setting runs once, not once per value
-        if (std::none_of(k.trials.begin(), k.trials.end(), [&](const TrialSpec& o) { return o.id == t.id; }))
-          k.trials.push_back(std::move(t));
+        if (ids.insert(t.id).second) k.trials.push_back(std::move(t));
       }
     }
   }

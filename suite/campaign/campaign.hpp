@@ -20,7 +20,8 @@
 //   epsilon = [0.05, 0.1, 0.2]
 //
 // Every problem (malformed TOML, an unknown key, algorithm, env or setting, a value out of
-// its range, an empty grid) is a CampaignError naming the file, line and reason.
+// its range, an empty grid, a limit below passed) is a CampaignError naming the file, line
+// and reason. The name is an identifier (it names folders and files), never a path.
 #pragma once
 #include <cstdint>
 #include <map>
@@ -29,6 +30,12 @@
 #include <vector>
 
 namespace fdpi::suite {
+
+// limits of a campaign file, checked before any work
+inline constexpr size_t kMaxCampaignBytes = 1 << 20;  // the file
+inline constexpr size_t kMaxNameLength = 64;          // name: [A-Za-z0-9][A-Za-z0-9._-]*
+inline constexpr size_t kMaxTextLength = 1000;        // purpose, estimate
+inline constexpr long kMaxTrials = 100000;            // algos × envs × seeds × sweep values
 
 struct CampaignError : std::runtime_error {
   using std::runtime_error::runtime_error;
