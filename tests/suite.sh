@@ -186,6 +186,32 @@ done
 printf 'name = "x"\nalgos = ["ppo"]\nenvs = ["SafetyPointGoal1-v0"]\nseeds = 1\nsteps = 10\nwidth = 3\n' > "$tmp/bad.toml"
 "$F" suite show "$tmp/bad.toml" > "$tmp/bad" 2>&1
 [ $? -eq 2 ] && grep -q "bad.toml:6: unknown key 'width'" "$tmp/bad" || { say "bad campaign"; cat "$tmp/bad"; }
+# a suite that ended normally leaves no holder behind: the next run takes over from nobody
+"$F" suite run "$tmp/crash.toml" --out "$tmp/k" --jobs 1 > "$tmp/k3.txt" 2>&1 || say "crash campaign (third run)"
+grep -q "taking over" "$tmp/k3.txt" && { say "a normal end left its holder in the lock"; cat "$tmp/k3.txt"; }
+# numbers in progress.csv are parsed strictly: a non-number, or a NaN in a scored column, names
+# file, line and column (exit 2), in suite run and in suite import
+cp -r "$tmp/k" "$tmp/kbad"
+pb=$(ls "$tmp"/kbad/sac-lag-*-s1-*/progress.csv)
+sed -i '3s/^\([0-9]*\),[^,]*,/\1,abc,/' "$pb"
+"$F" suite run "$tmp/crash.toml" --out "$tmp/kbad" > "$tmp/kb.txt" 2>&1
+[ $? -eq 2 ] && grep -q "progress.csv: line 3, column 'Metrics/EpRet': 'abc' is not a number" "$tmp/kb.txt" || { say "a non-number in progress.csv was not refused"; cat "$tmp/kb.txt"; }
+sed -i '3s/,abc,/,nan,/' "$pb"
+"$F" suite import "$(dirname "$pb")" --store "$tmp/kb.db" > "$tmp/kb.txt" 2>&1
+[ $? -eq 2 ] && grep -q "nan (a scored column must hold a finite number)" "$tmp/kb.txt" || { say "a NaN score in progress.csv was not refused"; cat "$tmp/kb.txt"; }
+# a SQLite file of another schema is refused untouched, by report and by suite run
+python3 -c "import sqlite3,sys; c=sqlite3.connect(sys.argv[1]); c.execute('create table foo(a)'); c.commit()" "$tmp/foreign.db"
+cp "$tmp/foreign.db" "$tmp/k/results.db"
+sum_before=$(md5sum < "$tmp/k/results.db")
+"$F" report "$tmp/k" > "$tmp/fr.txt" 2>&1
+[ $? -eq 2 ] && grep -q "is a SQLite file of another schema (tables foo(a))" "$tmp/fr.txt" || { say "report on a foreign store"; cat "$tmp/fr.txt"; }
+"$F" suite run "$tmp/crash.toml" --out "$tmp/k" > "$tmp/fr.txt" 2>&1
+[ $? -eq 2 ] && grep -q "refused, nothing written" "$tmp/fr.txt" || { say "suite run on a foreign store"; cat "$tmp/fr.txt"; }
+[ "$(md5sum < "$tmp/k/results.db")" = "$sum_before" ] || say "the foreign store was changed"
+printf 'not a database at all, but long enough to look like a header of one .......\n' > "$tmp/k/results.db"
+"$F" report "$tmp/k" > "$tmp/fr.txt" 2>&1
+[ $? -eq 2 ] && grep -q "is not a results store" "$tmp/fr.txt" || { say "report on a non-SQLite store"; cat "$tmp/fr.txt"; }
+
 # names are identifiers, never paths; sizes are bounded before any work
 for name in '../escape' 'a/b' '.hidden' '' "$(head -c 100 /dev/zero | tr '\0' x)"; do
   printf 'name = "%s"\nalgos = ["ppo"]\nenvs = ["SafetyPointGoal1-v0"]\nseeds = 1\nsteps = 10\n' "$name" > "$tmp/name.toml"

@@ -3,11 +3,14 @@
 #include <sqlite3.h>
 
 #include <cstdlib>
+#include <cmath>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 
+#include "suite/args.hpp"
 #include "suite/run_folder.hpp"
 
 namespace fdpi::suite {
@@ -39,6 +42,7 @@ Store::Store(const fs::path& db) : path_(db.string()) {
     throw std::runtime_error("cannot open the results store " + path_ + ": " + e);
   }
   sqlite3_busy_timeout(db_, 10000);
+  check_schema();
   exec("CREATE TABLE IF NOT EXISTS trials (id TEXT PRIMARY KEY, campaign TEXT, algo TEXT, env TEXT, seed INTEGER, "
        "steps INTEGER, settings TEXT, version TEXT, commit_id TEXT, status TEXT, reason TEXT, wall_time REAL, "
        "folder TEXT)");
@@ -47,6 +51,41 @@ Store::Store(const fs::path& db) : path_(db.string()) {
 }
 
 Store::~Store() { sqlite3_close(db_); }
+
+// A file that already holds tables must be a results store of ours (the tables trials and
+// evals with their columns, nothing else): anything else is refused before anything is written.
+void Store::check_schema() {
+  static const std::map<std::string, std::string> want = {
+      {"trials", "id,campaign,algo,env,seed,steps,settings,version,commit_id,status,reason,wall_time,folder"},
+      {"evals", "trial,row,steps,ep_ret,ep_cost,ep_len,violation_share,metrics"}};
+  std::map<std::string, std::string> have;
+  try {
+    Stmt q(db_, "SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name");
+    while (sqlite3_step(q.s) == SQLITE_ROW) have[q.col_text(0)] = "";
+    for (auto& [table, cols] : have) {
+      Stmt c(db_, ("SELECT name FROM pragma_table_info('" + table + "')").c_str());
+      while (sqlite3_step(c.s) == SQLITE_ROW) {
+        if (!cols.empty()) cols += ',';
+        cols += c.col_text(0);
+      }
+    }
+  } catch (const std::exception&) {
+    const std::string e = sqlite3_errmsg(db_);
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw UsageError(path_ + " is not a results store (" + e + "); refused, nothing written");
+  }
+  if (have.empty() || have == want) return;
+  std::string found;
+  for (const auto& [table, cols] : have) {
+    if (!found.empty()) found += "; ";
+    found += table + "(" + cols + ")";
+  }
+  sqlite3_close(db_);
+  db_ = nullptr;
+  throw UsageError(path_ + " is a SQLite file of another schema (tables " + found +
+                           "), not a results store of fdpi (trials and evals); refused, nothing written");
+}
 
 void Store::exec(const std::string& sql) const {
   char* err = nullptr;
@@ -170,9 +209,17 @@ std::vector<EvalRecord> read_progress(const fs::path& csv) {
     size_t k = 0;
     for (; std::getline(ss, x, ','); ++k) {
       if (k >= head.size()) throw std::runtime_error(csv.string() + ": row " + std::to_string(n) + " has too many columns");
+      const std::string& h = head[k];
       char* end = nullptr;
       const double v = std::strtod(x.c_str(), &end);
-      const std::string& h = head[k];
+      const std::string at = csv.string() + ": line " + std::to_string(n + 1) + ", column '" + h + "'";
+      if (x.empty() || end != x.c_str() + x.size())
+        throw UsageError(at + ": '" + (x.size() > 40 ? x.substr(0, 40) + "..." : x) + "' is not a number");
+      // the scored columns must be finite; the others (losses, diagnostics) may record a NaN or inf
+      const bool scored = h == "TotalEnvSteps" || h == "Metrics/EpRet" || h == "Metrics/EpCost" ||
+                          h == "Metrics/EpLen" || h == "ViolationShare";
+      if (scored && !std::isfinite(v))
+        throw UsageError(at + ": " + x + " (a scored column must hold a finite number)");
       r.metrics[h] = v;
       if (h == "TotalEnvSteps") r.steps = long(v);
       else if (h == "Metrics/EpRet") r.ep_ret = v;

@@ -42,11 +42,14 @@ class Store {
 
  private:
   void exec(const std::string& sql) const;
+  void check_schema();
   sqlite3* db_ = nullptr;
   std::string path_;
 };
 
-// a run folder's progress.csv as rows (throws on a malformed file)
+// a run folder's progress.csv as rows. Strict: every field a whole number (strtod's forms), the
+// scored columns (TotalEnvSteps, Metrics/EpRet, EpCost, EpLen, ViolationShare) finite; the others
+// may hold nan/inf (a diverged loss is recorded as it was). Throws naming file, line and column.
 std::vector<EvalRecord> read_progress(const std::filesystem::path& csv);
 // a run folder as a record (config.json and status.json); id and campaign left to the caller
 TrialRecord read_trial_folder(const std::filesystem::path& dir);

@@ -145,6 +145,19 @@ int take_suite_lock(const fs::path& path, const std::string& what) {
   return fd;
 }
 
+// held for the suite's lifetime; on every way out but a kill, the holder's line is cleared
+// (so that only a suite that died leaves one for the next run to report)
+struct SuiteLock {
+  int fd;
+  SuiteLock(const fs::path& path, const std::string& what) : fd(take_suite_lock(path, what)) {}
+  ~SuiteLock() {
+    if (::ftruncate(fd, 0) != 0) std::fprintf(stderr, "warning: cannot clear the suite lock: %s\n", std::strerror(errno));
+    ::close(fd);
+  }
+  SuiteLock(const SuiteLock&) = delete;
+  SuiteLock& operator=(const SuiteLock&) = delete;
+};
+
 // A trial still marked running when its campaign starts: after `kill -9` of a suite, its
 // trials receive SIGTERM (their parent-death signal), write a checkpoint and stop, which takes
 // a moment. Wait for that (up to `seconds`) instead of refusing the rerun.
@@ -173,7 +186,7 @@ int run(const std::vector<std::string>& argv) {
   if (ec) throw UsageError("fdpi suite run: cannot create " + out.string() + ": " + ec.message());
   // one campaign (or one shard of it) per folder at a time
   const std::string lock_name = shard ? ".suite.shard-" + shard->label() + ".lock" : ".suite.lock";
-  const int lock = take_suite_lock(out / lock_name, shard ? " (shard " + std::to_string(shard->index) + "/" +
+  const SuiteLock lock(out / lock_name, shard ? " (shard " + std::to_string(shard->index) + "/" +
                                                                std::to_string(shard->count) + ")"
                                                          : "");
   {  // the campaign file beside its trials (atomically: the shards of a job array write it at once)
@@ -375,7 +388,6 @@ int run(const std::vector<std::string>& argv) {
     std::fflush(stdout);
     running.erase(it);
   }
-  ::close(lock);
   if (g_stop) {
     std::printf("campaign interrupted; `fdpi suite run %s --out %s` continues it\n", argv[0].c_str(), out.c_str());
     return 128 + int(g_stop);
