@@ -26,8 +26,50 @@ nlohmann::json read_json(const fs::path& p) {
   try {
     return nlohmann::json::parse(f);
   } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(p.string() + " is not valid JSON: " + e.what());
+    throw UsageError(p.string() + " is not valid JSON (" + std::string(e.what()).substr(0, 200) + ")");
   }
+}
+
+namespace {
+const nlohmann::json& json_field(const nlohmann::json& obj, const std::string& key, const std::string& file,
+                                 const std::string& where, const char* want) {
+  const std::string name = where.empty() ? key : where + "." + key;
+  if (!obj.is_object()) throw UsageError(file + ": " + (where.empty() ? "the top level" : where) + " must be an object");
+  const auto it = obj.find(key);
+  if (it == obj.end()) throw UsageError(file + ": " + name + " is missing (" + want + ")");
+  return *it;
+}
+[[noreturn]] void json_wrong(const nlohmann::json& v, const std::string& key, const std::string& file,
+                             const std::string& where, const char* want) {
+  const std::string name = where.empty() ? key : where + "." + key;
+  std::string got = v.dump();
+  if (got.size() > 40) got = got.substr(0, 40) + "...";
+  throw UsageError(file + ": " + name + " must be " + want + ", got " + got);
+}
+}  // namespace
+
+std::string json_string(const nlohmann::json& obj, const std::string& key, const std::string& file,
+                        const std::string& where) {
+  const char* want = "a string";
+  const nlohmann::json& v = json_field(obj, key, file, where, want);
+  if (!v.is_string()) json_wrong(v, key, file, where, want);
+  return v.get<std::string>();
+}
+
+double json_number(const nlohmann::json& obj, const std::string& key, const std::string& file,
+                   const std::string& where) {
+  const char* want = "a finite number";
+  const nlohmann::json& v = json_field(obj, key, file, where, want);
+  if (!v.is_number() || !std::isfinite(v.get<double>())) json_wrong(v, key, file, where, want);
+  return v.get<double>();
+}
+
+uint64_t json_uint(const nlohmann::json& obj, const std::string& key, const std::string& file,
+                   const std::string& where) {
+  const char* want = "a whole number >= 0";
+  const nlohmann::json& v = json_field(obj, key, file, where, want);
+  if (!v.is_number_unsigned() && !(v.is_number_integer() && v.get<int64_t>() >= 0)) json_wrong(v, key, file, where, want);
+  return v.get<uint64_t>();
 }
 
 std::string exact(double v) {
@@ -50,16 +92,20 @@ RunInfo read_run(const fs::path& dir) {
   if (!fs::exists(dir / "config.json")) throw UsageError(dir.string() + " holds no trial (no config.json)");
   const nlohmann::json cfg = read_json(dir / "config.json");
   RunInfo r;
+  const std::string file = (dir / "config.json").string();
+  r.algo = json_string(cfg, "algo", file);
+  r.env = json_string(cfg, "env", file);
+  r.seed = json_uint(cfg, "seed", file);
+  r.commit = cfg.contains("commit") ? json_string(cfg, "commit", file) : "unknown";
+  if (!cfg.contains("settings") || !cfg["settings"].is_object()) throw UsageError(file + ": settings must be an object");
   try {
-    r.algo = cfg.at("algo").get<std::string>();
-    r.env = cfg.at("env").get<std::string>();
-    r.seed = cfg.at("seed").get<uint64_t>();
-    r.commit = cfg.value("commit", std::string("unknown"));
     r.settings = rl::trial_settings(r.algo);
     for (const auto& [k, v] : cfg.at("settings").items()) {
       if (!r.settings.has(k)) continue;  // a setting of an older version: not used by this binary
-      r.settings.set_value(k, v.get<double>(), r.algo);
+      r.settings.set_value(k, json_number(cfg["settings"], k, file, "settings"), r.algo);
     }
+  } catch (const UsageError&) {
+    throw;
   } catch (const std::exception& e) {
     throw UsageError((dir / "config.json").string() + " cannot be read back: " + e.what());
   }

@@ -17,6 +17,16 @@ namespace fdpi::suite {
 
 nlohmann::json read_json(const std::filesystem::path& p);
 
+// A field of a JSON object read from `file`, checked: `where` is its path for the message
+// (say "scores[3]"), and a missing field or one of another type is a UsageError naming the
+// file, the field and the type accepted, never the JSON library's own words.
+std::string json_string(const nlohmann::json& obj, const std::string& key, const std::string& file,
+                        const std::string& where = "");
+double json_number(const nlohmann::json& obj, const std::string& key, const std::string& file,
+                   const std::string& where = "");  // finite
+uint64_t json_uint(const nlohmann::json& obj, const std::string& key, const std::string& file,
+                   const std::string& where = "");
+
 // a progress-row number: the shortest text that strtod reads back as exactly v (a value that is
 // a float widened, as most metrics are, prints as the float's shortest form); nan, inf, -inf
 std::string exact(double v);

@@ -185,6 +185,25 @@ check analyze-feas-sac 2 "$FDPI" analyze feasibility "$tmp/sac"
 expect analyze-feas-sac "learns no feasibility function"
 check analyze-feas-missing 2 "$FDPI" analyze feasibility "$tmp/nothing-here"
 check run-fdpi 0 "$FDPI" run --algo sac-fdpi --env SafetyPointGoal1-v0 --steps 3000 --out "$tmp/fd" $small
+# options that would leave nothing to analyse are refused up front, never a hang
+check analyze-feas-tail 2 timeout 30 "$FDPI" analyze feasibility "$tmp/fd" --tail 1000
+expect analyze-feas-tail "tail takes 0 to 999"
+check analyze-feas-eps-empty 2 "$FDPI" analyze feasibility "$tmp/fd" --epsilon ""
+expect analyze-feas-eps-empty "comma-separated list of numbers, got ''"
+check analyze-feas-eps-two 2 "$FDPI" analyze feasibility "$tmp/fd" --epsilon 0.1,0.2
+expect analyze-feas-eps-two "takes one number"
+check analyze-walk-empty 2 "$FDPI" analyze random-walk --L ""
+check analyze-walk-trailing 2 "$FDPI" analyze random-walk --L 1,
+check analyze-costfit-noinputs 2 "$FDPI" analyze cost-fit --random SafetyPointGoal1-v0 --inputs ""
+expect analyze-costfit-noinputs "got none"
+check analyze-gfit-notarget 2 "$FDPI" analyze g-fit "$tmp/fd" --g-target ""
+# a config.json field of the wrong type names the file and the field, not the JSON library's words
+mkdir -p "$tmp/badcfg"
+sed 's/"seed": 0/"seed": "zero"/' "$tmp/fd/config.json" > "$tmp/badcfg/config.json"
+check resume-badcfg 2 "$FDPI" run --resume "$tmp/badcfg"
+expect resume-badcfg "config.json: seed must be a whole number >= 0, got \"zero\""
+check analyze-badcfg 2 "$FDPI" analyze feasibility "$tmp/badcfg"
+expect analyze-badcfg "seed must be a whole number"
 check analyze-feas 0 "$FDPI" analyze feasibility "$tmp/fd" --states 3000
 expect analyze-feas "true g <= eps"
 python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert j['all']['n']==3000" "$tmp/fd/analysis/feasibility.json" \

@@ -73,6 +73,28 @@ PY
 [ $? -eq 1 ] && grep -q "^sac .*RETURN DROP" "$tmp/reg2" || { say "regress: the planted drop was not caught"; cat "$tmp/reg2"; }
 "$F" regress "$tmp/c" --reference "$tmp/none.json" > "$tmp/reg3" 2>&1
 [ $? -eq 2 ] || say "regress: a missing reference is not refused"
+# no verdict on nothing: a reference without scores, without its normaliser's, with a field of
+# the wrong type, with no algorithm of this campaign (exit 2, saying why); a reference cell the
+# campaign lacks is NOT CHECKED and exit 1, never "no regression shown"
+python3 - "$tmp/ref.json" "$tmp" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1])); t = sys.argv[2]
+def put(name, k): json.dump(k, open(f"{t}/ref-{name}.json", "w"))
+put("empty", dict(j, scores=[]))
+put("nonorm", dict(j, scores=[s for s in j["scores"] if s["algo"] != "ppo"]))
+put("foreign", dict(j, scores=[dict(s, algo="zz") for s in j["scores"]], normaliser="zz"))
+put("extra", dict(j, scores=j["scores"] + [dict(j["scores"][0], algo="zz")]))
+k = json.loads(json.dumps(j)); k["scores"][1]["ret"] = "7"; put("type", k)
+PY
+for r in empty:"holds no scores" nonorm:"no scores of its normaliser ppo" foreign:"no algorithm of" type:'scores\[1\].ret must be a finite number, got "7"'; do
+  "$F" regress "$tmp/c" --reference "$tmp/ref-${r%%:*}.json" > "$tmp/regx" 2>&1
+  [ $? -eq 2 ] && grep -q "${r#*:}" "$tmp/regx" || { say "regress: reference ${r%%:*} not refused"; cat "$tmp/regx"; }
+done
+"$F" regress "$tmp/c" --reference "$tmp/ref-extra.json" > "$tmp/regx" 2>&1
+[ $? -eq 1 ] && grep -q "^NOT CHECKED: zz on " "$tmp/regx" && ! grep -q "^no regression shown" "$tmp/regx" ||
+  { say "regress: a reference cell missing from the campaign passed"; cat "$tmp/regx"; }
+"$F" report "$tmp/c" --normaliser nope > "$tmp/regx" 2>&1
+[ $? -eq 2 ] && grep -q "normaliser nope has no finished trial" "$tmp/regx" || { say "report --normaliser nope"; cat "$tmp/regx"; }
 
 # the exact tier: the smoke rows equal the committed golden rows bit for bit (on a platform the
 # file has none for, it says so and skips); one planted change in one number is caught

@@ -57,6 +57,8 @@ std::vector<double> parse_list(const std::string& s, const std::string& what) {
       throw UsageError("fdpi analyze: " + what + " must be a comma-separated list of numbers, got '" + s + "'");
     v.push_back(x);
   }
+  if (v.empty() || (!s.empty() && s.back() == ','))
+    throw UsageError("fdpi analyze: " + what + " must be a comma-separated list of numbers, got '" + s + "'");
   return v;
 }
 
@@ -148,6 +150,9 @@ Rollouts roll_out_env(const std::string& env_id, rl::OffPolicyAlgorithm<float>* 
                       uint64_t seed, bool det, double gamma_c) {
   auto env = sim::make_env(env_id);
   const sim::EnvSpec* spec = &env->spec();
+  if (tail >= spec->max_steps)  // every time-limited episode would be left out whole: no state ever kept
+    throw UsageError("fdpi analyze: --tail " + std::to_string(tail) + " leaves nothing of " + env_id + "'s episodes of " +
+                     std::to_string(spec->max_steps) + " steps; --tail takes 0 to " + std::to_string(spec->max_steps - 1));
   env->seed(sim::derive_seed(seed, 4242));
   sim::Rng noise(sim::derive_seed(seed, 4243));
   const int od = spec->obs_dim, ad = spec->act_dim, T = spec->max_steps;
@@ -231,7 +236,12 @@ int feasibility(const std::vector<std::string>& argv) {
   const bool det = args.has("deterministic");
   const double gamma_c = run.info.settings["gamma_c"];
   double eps = run.info.settings["epsilon"];
-  if (args.has("epsilon")) eps = parse_list(args.str("epsilon", ""), "--epsilon").at(0);
+  if (args.has("epsilon")) {
+    const auto e = parse_list(args.str("epsilon", ""), "--epsilon");
+    if (e.size() != 1 || !(e[0] >= 0))
+      throw UsageError("fdpi analyze feasibility: --epsilon takes one number >= 0, got '" + args.str("epsilon", "") + "'");
+    eps = e[0];
+  }
   const fs::path out = args.str("out", (dir / "analysis").string());
   fs::create_directories(out);
 
@@ -779,6 +789,7 @@ int g_fit(const std::vector<std::string>& argv) {
         throw UsageError(cmd + ": --g-target takes a comma list of max, mean, min (got '" + r + "')");
       reductions.push_back(r);
     }
+    if (reductions.empty()) throw UsageError(cmd + ": --g-target takes a comma list of max, mean, min (got none)");
   }
   // --set KEY=VALUE[,KEY=VALUE...]: settings of the fitted twins (e.g. g_clip=upper), checked here
   std::vector<std::string> extra;
@@ -983,6 +994,7 @@ int cost_fit(const std::vector<std::string>& argv) {
         throw UsageError(cmd + ": --inputs takes a comma list of all, hazard, rest, nearest (got '" + r + "')");
       inputs.push_back(r);
     }
+    if (inputs.empty()) throw UsageError(cmd + ": --inputs takes a comma list of all, hazard, rest, nearest (got none)");
   }
   const long updates = long(args.integer("updates", 20000, 1, 100000000));
   const long every = long(args.integer("every", std::min(updates, 5000L), 1, updates));

@@ -247,7 +247,13 @@ int cmd_regress(const std::vector<std::string>& argv) {
       if (v.empty() || *end || !(x >= 0)) throw UsageError("fdpi regress: --" + opt + " must be a number >= 0");
       return x;
     }
-    return j.contains("tolerance") ? j["tolerance"].value(key, fallback) : fallback;
+    if (!j.is_object() || !j.contains("tolerance")) return fallback;
+    if (!j["tolerance"].is_object()) throw UsageError("fdpi regress: " + ref_path + ": tolerance must be an object {return, cost}");
+    try {
+      return j["tolerance"].contains(key) ? json_number(j["tolerance"], key, ref_path, "tolerance") : fallback;
+    } catch (const UsageError& e) {
+      throw UsageError(std::string("fdpi regress: ") + e.what());
+    }
   };
   if (args.has("update")) {
     nlohmann::json old = fs::exists(ref_path) ? read_json(ref_path) : nlohmann::json::object();
@@ -281,21 +287,49 @@ int cmd_regress(const std::vector<std::string>& argv) {
   }
   if (!fs::exists(ref_path)) throw UsageError("fdpi regress: no reference file " + ref_path + " (--update writes one)");
   const nlohmann::json j = read_json(ref_path);
+  // a verdict needs something to compare: the reference's scores, its normaliser's among them,
+  // and at least one algorithm on an env both sides hold (exit 2 otherwise, saying which)
   std::vector<TrialScore> ref;
   try {
-    for (const auto& s : j.at("scores")) {
+    if (!j.is_object() || !j.contains("scores") || !j["scores"].is_array())
+      throw UsageError(ref_path + ": scores must be an array of per-seed scores");
+    size_t i = 0;
+    for (const auto& s : j["scores"]) {
+      const std::string where = "scores[" + std::to_string(i++) + "]";
       TrialScore t;
-      t.algo = s.at("algo").get<std::string>();
-      t.env = s.at("env").get<std::string>();
-      t.seed = s.at("seed").get<uint64_t>();
-      t.ret = s.at("ret").get<double>();
-      t.cost = s.at("cost").get<double>();
+      t.algo = json_string(s, "algo", ref_path, where);
+      t.env = json_string(s, "env", ref_path, where);
+      t.seed = json_uint(s, "seed", ref_path, where);
+      t.ret = json_number(s, "ret", ref_path, where);
+      t.cost = json_number(s, "cost", ref_path, where);
       ref.push_back(t);
     }
-  } catch (const std::exception& e) {
-    throw UsageError("fdpi regress: " + ref_path + " is not a reference file: " + e.what());
+  } catch (const UsageError& e) {
+    throw UsageError("fdpi regress: " + std::string(e.what()) + " (not a reference file; --update writes one)");
   }
-  const std::string normaliser = j.value("normaliser", std::string("ppo"));
+  if (ref.empty()) throw UsageError("fdpi regress: " + ref_path + " holds no scores: there is nothing to compare with");
+  const std::string normaliser = j.contains("normaliser") ? json_string(j, "normaliser", ref_path) : "ppo";
+  std::set<std::string> ref_algos, ref_norm_envs, cur_cells;
+  for (const auto& s : ref) {
+    ref_algos.insert(s.algo);
+    if (s.algo == normaliser) ref_norm_envs.insert(s.env);
+  }
+  if (ref_norm_envs.empty())
+    throw UsageError("fdpi regress: " + ref_path + " holds no scores of its normaliser " + normaliser +
+                     ", so nothing can be normalised");
+  for (const auto& s : cur) cur_cells.insert(s.algo + "\n" + s.env);
+  std::set<std::string> comparable;
+  for (const auto& s : ref)
+    if (ref_norm_envs.count(s.env) && cur_cells.count(s.algo + "\n" + s.env)) comparable.insert(s.algo);
+  if (comparable.empty()) {
+    std::string have, want;
+    for (const auto& a : ref_algos) want += ' ', want += a;
+    std::set<std::string> ca;
+    for (const auto& s : cur) ca.insert(s.algo + " on " + s.env);
+    for (const auto& a : ca) have += have.empty() ? " " : ", ", have += a;
+    throw UsageError("fdpi regress: no algorithm of " + ref_path + " (" + want.substr(1) + ") has finished trials in " +
+                     dir.string() + " on an env the reference normalises; this campaign has:" + have);
+  }
   const double tr = tol("return", j, 0.1), tc = tol("cost", j, 0.1);
   // the family-wise intervals reach far into the tails (0.25 % each side for 5 algorithms)
   const int boot = int(args.integer("bootstrap", 20000, 100, 1000000));
@@ -303,7 +337,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
   std::printf("regression check of %s against %s (reference commit %s; normalised by the reference's %s means; "
               "tolerance return %g, cost %g; %d bootstrap resamples; family-wise 95 %% intervals: each at %.2f %% "
               "for %d comparisons)\n",
-              dir.c_str(), ref_path.c_str(), j.value("commit", std::string("?")).c_str(), normaliser.c_str(), tr, tc,
+              dir.c_str(), ref_path.c_str(), j.contains("commit") && j["commit"].is_string() ? j["commit"].get<std::string>().c_str() : "?", normaliser.c_str(), tr, tc,
               boot, 100 * r.level, r.comparisons);
   std::printf("%-16s %9s %9s %28s | %9s %9s %28s  %s\n", "algorithm", "ref ret", "ret", "diff [FW 95% CI]", "ref cost",
               "cost", "diff [FW 95% CI]", "verdict");
@@ -319,8 +353,15 @@ int cmd_regress(const std::vector<std::string>& argv) {
                                           : "ok");
   }
   for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
-  std::printf("%s\n", r.failed ? "REGRESSION: see the table above" : "no regression shown");
-  return r.failed ? 1 : 0;
+  if (!r.missing.empty()) {  // a reference cell left out is a check not made, never a pass
+    std::string m;
+    for (const auto& c : r.missing) m += m.empty() ? "" : ", ", m += c;
+    std::printf("NOT CHECKED: %s (in the reference, no finished trial here)\n", m.c_str());
+  }
+  std::printf("%s\n", r.failed           ? "REGRESSION: see the table above"
+                       : r.missing.empty() ? "no regression shown"
+                                           : "INCOMPLETE: no regression shown on what was compared, the rest was not checked");
+  return r.failed || !r.missing.empty() ? 1 : 0;
 }
 
 }  // namespace fdpi::suite

@@ -110,6 +110,12 @@ int cmd_report(const std::vector<std::string>& argv) {
     if (std::find(envs.begin(), envs.end(), k.second) == envs.end()) envs.push_back(k.second);
   }
   const bool have_norm = std::find(algos.begin(), algos.end(), o.normaliser) != algos.end();
+  if (args.has("normaliser") && !have_norm) {  // asked for by name: a table without it would not be what was asked
+    std::string have;
+    for (const auto& a : algos) have += " " + a;
+    throw UsageError("fdpi report: --normaliser " + o.normaliser + " has no finished trial in " + dir.string() +
+                     "; the algorithms there are:" + have);
+  }
   Normalised norm;
   if (have_norm) norm = normalise(cells, o);
 

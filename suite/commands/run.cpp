@@ -440,12 +440,16 @@ int cmd_resume(const std::string& out, int threads) {
   std::string algo, env_id;
   uint64_t seed = 0;
   Settings s;
+  const std::string file = (dir / "config.json").string();
   try {
-    algo = cfg.at("algo").get<std::string>();
-    env_id = cfg.at("env").get<std::string>();
-    seed = cfg.at("seed").get<uint64_t>();
+    algo = json_string(cfg, "algo", file);
+    env_id = json_string(cfg, "env", file);
+    seed = json_uint(cfg, "seed", file);
+    if (!cfg.contains("settings") || !cfg["settings"].is_object()) throw UsageError(file + ": settings must be an object");
     s = merged_settings(algo);
-    for (const auto& [k, v] : cfg.at("settings").items()) s.set_value(k, v.get<double>(), algo);
+    for (const auto& [k, v] : cfg.at("settings").items()) s.set_value(k, json_number(cfg["settings"], k, file, "settings"), algo);
+  } catch (const UsageError& e) {
+    throw UsageError(std::string("fdpi run --resume: ") + e.what());
   } catch (const std::exception& e) {
     throw UsageError("fdpi run --resume: " + (dir / "config.json").string() + " cannot be read back: " + e.what());
   }

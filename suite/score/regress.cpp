@@ -45,6 +45,7 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
       if (k.first != algo) continue;
       if (!cur.count(k)) {
         out.warnings.push_back(algo + " on " + k.second + ": in the reference, not in this campaign");
+        out.missing.push_back(algo + " on " + k.second);
         continue;
       }
       if (!yard.count(k.second)) {

@@ -25,6 +25,7 @@ struct RegressLine {
 struct RegressResult {
   std::vector<RegressLine> lines;
   std::vector<std::string> warnings;  // per-env moves, missing cells
+  std::vector<std::string> missing;   // "algo on env": reference cells the campaign has no finished trial of
   bool failed = false;
   int comparisons = 0;  // m: return and cost per algorithm
   double level = 0;     // each interval's coverage, 1 − 0.05/m

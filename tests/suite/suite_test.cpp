@@ -264,6 +264,9 @@ TEST_CASE("regress: no false alarm on fresh seeds; a return drop and a cost rise
   const RegressResult miss = regress(partial, ref, "ppo", 0.1, 0.1, 500, 0);
   CHECK(std::any_of(miss.warnings.begin(), miss.warnings.end(),
                     [](const std::string& w) { return w.find("x on e2: in the reference, not in this campaign") == 0; }));
+  REQUIRE(miss.missing.size() == 1);
+  CHECK(miss.missing[0] == "x on e2");
+  CHECK(regress(campaign(6, 8, 2), ref, "ppo", 0.1, 0.1, 500, 0).missing.empty());
 }
 
 TEST_CASE("regress: the family-wise intervals hold the false-alarm rate near 5 % on unchanged code") {
