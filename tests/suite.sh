@@ -29,6 +29,23 @@ grep -q "1 to run (1 resumed" "$tmp/run3" || { say "smoke: the interrupted trial
 # (it resumes from its last checkpoint: the rows are the same but for the Time/* columns)
 rows() { awk -F, 'NR==1{for(i=1;i<=NF;i++) keep[i]=($i !~ /^Time\//)} {s=""; for(i=1;i<=NF;i++) if(keep[i]) s=s $i ","; print s}' "$1"; }
 diff <(rows "$d/progress.csv") <(rows "$tmp/fdpi-progress.csv") > /dev/null || say "smoke: resumed rows differ"
+# a foreign checkpoint (another trial's, both newest and previous) stops the resume: the trial
+# is "interrupted, needs attention", not failed; suite run says so and exits 1; once the
+# cause is removed, the next run resumes it without --retry-failed
+d=$(ls -d "$tmp"/c/sac-lag-SafetyPointCircle1-v0-s0-*)
+o=$(ls -d "$tmp"/c/sac-fdpi-SafetyPointCircle1-v0-s0-*)
+cp -r "$d/state" "$tmp/lag-state"
+sed -i 's/"finished"/"running"/' "$d/status.json"
+cp "$o/state/checkpoint.bin" "$d/state/checkpoint.bin"
+cp "$o/state/checkpoint.bin" "$d/state/checkpoint.prev.bin"
+"$F" suite run smoke --out "$tmp/c" > "$tmp/run5" 2>&1
+[ $? -eq 1 ] && grep -q "^NEEDS ATTENTION sac-lag-SafetyPointCircle1-v0-s0" "$tmp/run5" ||
+  { say "suite: a foreign checkpoint was not 'needs attention' with exit 1"; cat "$tmp/run5"; }
+grep -q '"status": "interrupted"' "$d/status.json" && grep -q 'needs attention' "$d/status.json" ||
+  { say "a foreign checkpoint marked the trial other than interrupted, needs attention"; cat "$d/status.json"; }
+rm -rf "$d/state" && cp -r "$tmp/lag-state" "$d/state"
+"$F" suite run smoke --out "$tmp/c" > "$tmp/run6" 2>&1 || { say "suite: the trial did not resume once its checkpoint was back"; cat "$tmp/run6"; }
+grep -q "1 to run (1 resumed" "$tmp/run6" || { say "suite: the needs-attention trial was not resumed"; cat "$tmp/run6"; }
 # a second campaign in the same folder at once is refused
 exec 9>"$tmp/c/.suite.lock"
 flock -n 9

@@ -374,8 +374,13 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
     // the learner's own action broke (a diverged policy): a failed trial, not bad input
     return trial_failed(st, out, rl::NonFinite(std::string("the policy's action is not finite: ") + e.what()));
   } catch (const std::exception& e) {
-    // an unwritable or full folder, a damaged checkpoint: the trial does not claim to be finished
-    st.write("failed", e.what());
+    // an unwritable or full folder, a damaged or foreign checkpoint: nothing about the trial
+    // itself failed, and it does not claim to be finished; it stays resumable once the cause
+    // is seen to ("failed" is kept for a trial that broke: a NaN, a diverged action)
+    try {
+      st.write("interrupted", std::string("needs attention: ") + e.what());
+    } catch (const std::exception&) {
+    }
     throw;
   }
 }

@@ -380,9 +380,12 @@ int run(const std::vector<std::string>& argv) {
     } else {
       ++failures;
       std::string commit_of, reason;
-      trial_state(dir, commit_of, reason);
-      failed_list.push_back(t.folder() + ": " + reason);
-      std::printf("FAILED %s (exit %d): %s (log: %s)\n", t.folder().c_str(), code, reason.c_str(),
+      const std::string now = trial_state(dir, commit_of, reason);
+      // "interrupted" with a reason: stopped by its folder (a damaged checkpoint, a full disk),
+      // not by its learning; the next run resumes it once the cause is seen to
+      const char* what = now == "failed" ? "FAILED" : "NEEDS ATTENTION";
+      failed_list.push_back(t.folder() + ": " + what + ": " + reason);
+      std::printf("%s %s (exit %d): %s (log: %s)\n", what, t.folder().c_str(), code, reason.c_str(),
                   (dir / "log.txt").c_str());
     }
     std::fflush(stdout);
@@ -396,7 +399,7 @@ int run(const std::vector<std::string>& argv) {
               failed_before, (out / store_file(shard)).c_str());
   if (failures + failed_before > 0) {
     // not a success: the store lacks these trials' scores (exit 1; --retry-failed reruns them)
-    std::printf("%d trial(s) failed:\n", failures + failed_before);
+    std::printf("%d trial(s) failed or need attention:\n", failures + failed_before);
     for (const std::string& f : failed_list) std::printf("  %s\n", f.c_str());
     return 1;
   }
