@@ -175,12 +175,20 @@ grep -q "shard 1/3 from the Slurm array task 1" "$tmp/slurmenv" || { say "the Sl
 "$F" suite slurm smoke --out "$tmp/sl" --shards 3 --cpus 2 --time 2:00:00 --max-parallel 2 > "$tmp/sl.txt" 2>&1 || { say "suite slurm"; cat "$tmp/sl.txt"; }
 sb="$tmp/sl/slurm/smoke.sbatch"
 for want in "^#SBATCH --array=0-2%2$" "^#SBATCH --cpus-per-task=2$" "^#SBATCH --time=2:00:00$" "^#SBATCH --requeue$" \
-  "^#SBATCH --signal=B:USR1@300$" "^OUT=$tmp/sl$" 'suite run "$OUT/campaign.toml" --out "$OUT" --shard "${SLURM_ARRAY_TASK_ID}/3" --jobs 2 &$' "scontrol requeue"; do
+  "^#SBATCH --signal=B:USR1@300$" "^OUT='$tmp/sl'$" 'suite run "$OUT/campaign.toml" --out "$OUT" --shard "${SLURM_ARRAY_TASK_ID}/3" --jobs 2 &$' "scontrol requeue"; do
   grep -q -- "$want" "$sb" || say "the sbatch script lacks $want"
 done
 bash -n "$sb" || say "the sbatch script is not valid bash"
 "$F" suite slurm smoke --out "$tmp/sl" --time soon > "$tmp/sl2" 2>&1
 [ $? -eq 2 ] && grep -q "must be a Slurm time" "$tmp/sl2" || { say "a bad --time was not refused"; cat "$tmp/sl2"; }
+# nothing from the command line or a file becomes a line of its own in the script, and no
+# output leaves the folder named
+"$F" suite slurm smoke --out "$tmp/sl3" --partition $'gpu\nrm -rf /' > "$tmp/sl3.txt" 2>&1
+[ $? -eq 2 ] && grep -q "takes a Slurm name" "$tmp/sl3.txt" && [ ! -e "$tmp/sl3" ] || { say "a partition with a newline was not refused up front"; cat "$tmp/sl3.txt"; }
+"$F" suite slurm smoke --out "$tmp/it's" > "$tmp/sl4.txt" 2>&1
+[ $? -eq 2 ] && grep -q "single quote" "$tmp/sl4.txt" || { say "an --out with a quote was not refused"; cat "$tmp/sl4.txt"; }
+mkdir -p "$tmp/with space" && "$F" suite slurm smoke --out "$tmp/with space/sl" > /dev/null 2>&1 && bash -n "$tmp/with space/sl/slurm/smoke.sbatch" &&
+  grep -q "^OUT='$tmp/with space/sl'$" "$tmp/with space/sl/slurm/smoke.sbatch" || say "an --out with a space is not one shell word"
 
 # kill -9 of the suite while a trial runs: the trial stops with it (its parent-death signal:
 # SIGTERM, a checkpoint), the lock is not held by it, and an immediate rerun waits for it, resumes

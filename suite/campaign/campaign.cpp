@@ -1,4 +1,5 @@
 #include "suite/campaign/campaign.hpp"
+#include "suite/paths.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -130,11 +131,7 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
   k.name = str_of(c, need("name"), "name");
   // the name becomes folder and file names (runs/suite-NAME, NAME.sbatch): an identifier, never a path
   {
-    const bool ok = !k.name.empty() && k.name.size() <= kMaxNameLength && std::isalnum((unsigned char)k.name[0]) &&
-                    std::all_of(k.name.begin(), k.name.end(), [](char ch) {
-                      return std::isalnum((unsigned char)ch) || ch == '-' || ch == '_' || ch == '.';
-                    });
-    if (!ok)
+    if (!is_identifier(k.name, kMaxNameLength))
       c.fail(&need("name"), "name must be 1-" + std::to_string(kMaxNameLength) +
                                 " letters, digits, '-', '_' or '.', starting with a letter or digit (it names "
                                 "folders and files; got " +

@@ -27,6 +27,7 @@
 #include "suite/campaign/store.hpp"
 #include "suite/cluster/shard.hpp"
 #include "suite/commands/commands.hpp"
+#include "suite/paths.hpp"
 #include "suite/run_folder.hpp"
 #include "suite/version.hpp"
 
@@ -175,7 +176,10 @@ int run(const std::vector<std::string>& argv) {
   const Campaign c = load_campaign(campaign_path(argv[0]));
   const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"out", "jobs", "shard"},
                   {"rerun", "retry-failed"}, "fdpi suite run");
-  const fs::path out = args.str("out", "runs/suite-" + c.name);
+  const fs::path out = args.has("out") ? fs::path(args.str("out", "")) : inside("runs", "suite-" + c.name, "the campaign folder");
+  // every trial's folder is a name inside `out` (suite/paths.hpp), checked before anything is written
+  auto trial_dir = [&](const TrialSpec& t) { return inside(out, t.folder(), "fdpi suite run: the trial folder"); };
+  for (const TrialSpec& t : c.trials) trial_dir(t);
   // a shard of the campaign: --shard I/N, else the Slurm array task's
   std::optional<Shard> shard;
   if (args.has("shard")) shard = parse_shard(args.str("shard", ""));
@@ -223,7 +227,7 @@ int run(const std::vector<std::string>& argv) {
   for (size_t i = 0; i < c.trials.size(); ++i) {
     if (shard && owner[i] != shard->index) continue;
     const TrialSpec& t = c.trials[i];
-    const fs::path dir = out / t.folder();
+    const fs::path dir = trial_dir(t);
     std::string commit_of, reason;
     const std::string st = trial_state(dir, commit_of, reason);
     if (st == "finished") {
@@ -296,7 +300,7 @@ int run(const std::vector<std::string>& argv) {
   child_env.push_back(nullptr);
   auto spawn = [&](size_t i) {
     const TrialSpec& t = c.trials[i];
-    const fs::path dir = out / t.folder();
+    const fs::path dir = trial_dir(t);
     std::vector<std::string> a = {self};
     if (resume[i]) {
       a.insert(a.end(), {"run", "--resume", dir.string()});
@@ -364,7 +368,7 @@ int run(const std::vector<std::string>& argv) {
     const TrialSpec& t = c.trials[it->index];
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - it->start).count();
     const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    const fs::path dir = out / t.folder();
+    const fs::path dir = trial_dir(t);
     try {
       import_folder(store, dir, t.id, c.name);
     } catch (const std::exception& e) {

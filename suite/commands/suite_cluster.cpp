@@ -25,6 +25,7 @@
 #include "suite/cluster/merge.hpp"
 #include "suite/cluster/shard.hpp"
 #include "suite/commands/commands.hpp"
+#include "suite/paths.hpp"
 #include "suite/run_folder.hpp"
 #include "suite/version.hpp"
 
@@ -207,6 +208,11 @@ int suite_slurm(const std::vector<std::string>& argv) {
   const long limit = slurm_seconds(time);
   if (limit <= 0)
     throw UsageError("fdpi suite slurm: --time must be a Slurm time (minutes, MM:SS, HH:MM:SS or D-HH:MM:SS), got '" + time + "'");
+  for (const char* k : {"partition", "account"})  // they go into the script's #SBATCH lines
+    if (args.has(k) && !is_identifier(args.str(k, ""), 200, ","))
+      throw UsageError(std::string("fdpi suite slurm: --") + k +
+                       " takes a Slurm name (letters, digits, '-', '_', '.', ',' for a list; at most 200), got '" +
+                       args.str(k, "").substr(0, 80) + "'");
   const int cpus = int(args.integer("cpus", 2, 1, 1024));
   const long lead = args.integer("signal-lead", std::min<long>(300, limit / 4), 1, 65535);
   if (lead >= limit) throw UsageError("fdpi suite slurm: --signal-lead must be below the time limit");
@@ -222,6 +228,10 @@ int suite_slurm(const std::vector<std::string>& argv) {
   const int shards = int(args.integer("shards", std::clamp<long>(by_time, 1, long(c.trials.size())), 1,
                                       std::max<long>(1, long(c.trials.size()))));
   const int parallel = int(args.integer("max-parallel", shards, 1, 100000));
+  const fs::path script = inside(out / "slurm", c.name + ".sbatch", "fdpi suite slurm: the batch script");
+  const std::string self = fs::read_symlink("/proc/self/exe").string();
+  const std::string fdpi_word = shell_word(self, "fdpi suite slurm: the fdpi binary's path"),
+                    out_word = shell_word(out.string(), "fdpi suite slurm: --out");
   std::error_code ec;
   fs::create_directories(out / "slurm", ec);
   if (ec) throw UsageError("fdpi suite slurm: cannot create " + (out / "slurm").string() + ": " + ec.message());
@@ -232,8 +242,6 @@ int suite_slurm(const std::vector<std::string>& argv) {
     text << src.rdbuf();
     rl::write_file_atomic(out / "campaign.toml", text.str());
   }
-  const std::string self = fs::read_symlink("/proc/self/exe").string();
-  const fs::path script = out / "slurm" / (c.name + ".sbatch");
   std::string throttle;  // %K: at most K tasks at once
   if (parallel < shards) throttle.append("%").append(std::to_string(parallel));
   std::ostringstream s;
@@ -256,8 +264,8 @@ int suite_slurm(const std::vector<std::string>& argv) {
     << "# (SIGTERM), then the task requeues itself and its next start resumes them\n"
     << "#SBATCH --signal=B:USR1@" << lead << "\n"
     << "set -u\n"
-    << "FDPI=" << self << "\n"
-    << "OUT=" << out.string() << "\n"
+    << "FDPI=" << fdpi_word << "\n"
+    << "OUT=" << out_word << "\n"
     << "echo \"$(date -u +%FT%TZ) shard ${SLURM_ARRAY_TASK_ID}/" << shards
     << " of job ${SLURM_ARRAY_JOB_ID} on $(hostname), start ${SLURM_RESTART_COUNT:-0}\"\n"
     << "\"$FDPI\" suite run \"$OUT/campaign.toml\" --out \"$OUT\" --shard \"${SLURM_ARRAY_TASK_ID}/" << shards

@@ -210,6 +210,8 @@ TEST_CASE("the SVG chart is well-formed and carries its series") {
   CHECK(open == close);
 }
 
+#include "suite/args.hpp"
+#include "suite/paths.hpp"
 #include "suite/score/regress.hpp"
 
 namespace {
@@ -285,4 +287,27 @@ TEST_CASE("regress: the family-wise intervals hold the false-alarm rate near 5 %
     alarms += regress(campaign(100 + k, 8, 2), campaign(1000 + k, 8, 2), "ppo", 0, 0, 1000, uint64_t(k)).failed;
   MESSAGE("family-wise false alarms: " << alarms << " of " << runs);
   CHECK(alarms <= runs / 10);
+}
+
+TEST_CASE("paths: names are identifiers, composed paths stay inside their folder, script words are quoted") {
+  CHECK(is_identifier("quick", 64));
+  CHECK(is_identifier("a.b-c_9", 64));
+  CHECK_FALSE(is_identifier("", 64));
+  CHECK_FALSE(is_identifier(".hidden", 64));
+  CHECK_FALSE(is_identifier("a/b", 64));
+  CHECK_FALSE(is_identifier("../x", 64));
+  CHECK_FALSE(is_identifier(std::string(65, 'a'), 64));
+  CHECK(is_identifier(std::string(64, 'a'), 64));
+  CHECK_FALSE(is_identifier("gpu,cpu", 64));
+  CHECK(is_identifier("gpu,cpu", 64, ","));
+  CHECK(inside("/r/out", "b", "x") == std::filesystem::path("/r/out/b"));
+  CHECK(inside("/r/out/", "b/./c", "x") == std::filesystem::path("/r/out/b/c"));
+  CHECK(inside("/r/out", "b/../c", "x") == std::filesystem::path("/r/out/c"));
+  for (const char* bad : {"../x", "b/../../x", "/etc/passwd", ".", "b/..", ""})
+    CHECK_THROWS_AS(inside("/r/out", bad, "the trial folder"), UsageError);
+  CHECK_THROWS_WITH(inside("/r/out", "../x", "the trial folder"), doctest::Contains("leads outside /r/out"));
+  CHECK(shell_word("/a b/c", "x") == "'/a b/c'");
+  CHECK_THROWS_AS(shell_word("a'b", "x"), UsageError);
+  CHECK_THROWS_AS(shell_word("a\nb", "x"), UsageError);
+  CHECK_THROWS_AS(shell_word(std::string("a\0b", 3), "x"), UsageError);
 }
