@@ -88,6 +88,14 @@ std::string utc_now() {
   return b;
 }
 
+std::string hms(double s) {
+  char b[32];
+  if (s < 60) std::snprintf(b, sizeof b, "%.0f s", s);
+  else if (s < 3600) std::snprintf(b, sizeof b, "%.1f min", s / 60);
+  else std::snprintf(b, sizeof b, "%.1f h", s / 3600);
+  return b;
+}
+
 RunInfo read_run(const fs::path& dir) {
   if (!fs::exists(dir / "config.json")) throw UsageError(dir.string() + " holds no trial (no config.json)");
   const nlohmann::json cfg = read_json(dir / "config.json");

@@ -34,6 +34,9 @@ std::string exact(double v);
 // now, UTC, as 2026-12-15T08:11:31Z (status.json, resumes.log, references)
 std::string utc_now();
 
+// a duration for people: "42 s", "3.5 min", "1.2 h"
+std::string hms(double seconds);
+
 struct RunInfo {
   std::string algo, env, commit;
   uint64_t seed = 0;

@@ -257,4 +257,12 @@ TrialRecord read_trial_folder(const fs::path& dir) {
   return t;
 }
 
+void import_trial_folder(Store& store, const fs::path& dir, const std::string& id, const std::string& campaign) {
+  TrialRecord t = read_trial_folder(dir);
+  t.id = id;
+  t.campaign = campaign;
+  store.put_trial(t);
+  if (fs::exists(dir / "progress.csv")) store.put_rows(id, read_progress(dir / "progress.csv"));
+}
+
 }  // namespace fdpi::suite

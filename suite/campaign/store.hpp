@@ -53,5 +53,8 @@ class Store {
 std::vector<EvalRecord> read_progress(const std::filesystem::path& csv);
 // a run folder as a record (config.json and status.json); id and campaign left to the caller
 TrialRecord read_trial_folder(const std::filesystem::path& dir);
+// a run folder's trial and its progress rows into the store, under the campaign's id for it
+void import_trial_folder(Store& store, const std::filesystem::path& dir, const std::string& id,
+                         const std::string& campaign);
 
 }  // namespace fdpi::suite

@@ -14,6 +14,10 @@ int cmd_algos(const std::vector<std::string>& args);
 int cmd_status(const std::vector<std::string>& args);
 int cmd_analyze(const std::vector<std::string>& args);
 int cmd_suite(const std::vector<std::string>& args);
+// fdpi suite list | show | import (suite/commands/suite_list.cpp)
+int suite_list();
+int suite_show(const std::string& name);
+int suite_import(const std::vector<std::string>& args);
 // fdpi suite merge | status | slurm (suite/commands/suite_cluster.cpp)
 int suite_merge(const std::vector<std::string>& args);
 int suite_status(const std::vector<std::string>& args);

@@ -6,8 +6,7 @@
 //   state/         the durable checkpoints (rl/train/checkpoint.hpp) that --resume reads
 // fdpi run --resume DIR continues a trial from its newest checkpoint; SIGINT / SIGTERM
 // write a checkpoint, mark the trial interrupted and exit 128 + signal.
-// fdpi status DIR...: what each run folder holds (a "running" trial whose process is gone
-// shows as interrupted). fdpi algos: the algorithms with their settings.
+// fdpi status and fdpi algos: suite/commands/status.cpp; the run folder's writer: suite/trial_writer.hpp.
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/prctl.h>
@@ -33,6 +32,7 @@
 #include "suite/args.hpp"
 #include "suite/commands/commands.hpp"
 #include "suite/run_folder.hpp"
+#include "suite/trial_writer.hpp"
 #include "suite/version.hpp"
 
 namespace fdpi::suite {
@@ -59,180 +59,6 @@ extern "C" void on_stop_signal(int sig) {
   std::raise(sig);
 }
 
-std::string host_name() {
-  char h[256] = {0};
-  if (gethostname(h, sizeof h - 1) != 0) return "unknown";
-  return h;
-}
-
-
-// status.json, written atomically: status, message, pid, host, start time, last update
-struct Status {
-  fs::path dir;
-  std::string started = utc_now();
-  void write(const std::string& status, const std::string& msg) const {
-    nlohmann::json j = {{"status", status},       {"message", msg},      {"pid", long(getpid())},
-                        {"host", host_name()},    {"started", started}, {"updated", utc_now()},
-                        {"commit", commit()}};
-    try {
-      rl::write_file_atomic(dir / "status.json", j.dump(2) + "\n");
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "warning: %s\n", e.what());
-    }
-  }
-};
-
-// an exclusive lock on DIR/.lock for the trial's lifetime (released by the kernel when the
-// process dies, kill -9 included): the test of "is this trial still running"
-int lock_run_dir(const fs::path& dir) {
-  const fs::path p = dir / ".lock";
-  const int fd = ::open(p.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot create " + p.string() + ": " + std::strerror(errno));
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-    ::close(fd);
-    return -1;
-  }
-  return fd;
-}
-
-void write_params(const fs::path& dir, const std::vector<std::pair<std::string, rl::nn::ParamVec<float>*>>& params) {
-  std::string b;
-  for (auto& [name, v] : params) {
-    const uint64_t n = v->size(), len = name.size();
-    b.append(reinterpret_cast<const char*>(&len), sizeof len);
-    b.append(name);
-    b.append(reinterpret_cast<const char*>(&n), sizeof n);
-    b.append(reinterpret_cast<const char*>(v->data()), n * sizeof(float));
-  }
-  rl::write_file_atomic(dir / "checkpoint.bin", b);
-}
-
-// One trial's durable run: the progress file, the checkpoint store and the safe-point hook
-// that writes checkpoints (at evaluations, every checkpoint_every seconds, on a signal).
-class Durable {
- public:
-  Durable(const fs::path& dir, const Settings& s, rl::Trainer& t)
-      : dir_(dir), s_(s), trainer_(t), store_(dir / "state") {}
-  ~Durable() {
-    if (csv_) std::fclose(csv_);
-  }
-
-  // load the newest checkpoint (if any) into the trainer and open progress.csv where it left off
-  void open(bool resume) {
-    uint64_t csv_bytes = 0;
-    if (resume) {
-      std::string note;
-      auto payload = store_.load(note);
-      if (!note.empty()) std::fprintf(stderr, "warning: %s\n", note.c_str());
-      if (payload) {
-        sim::StateIO r(*payload);
-        store_.read_position(r);
-        r.val("csv.bytes", csv_bytes);
-        check_progress(csv_bytes);
-        trainer_.persist(r);
-        if (rl::RecordRing* ring = trainer_.replay()) {
-          store_.restore_ring(*ring, trainer_.resimulator());
-          if (!store_.restore_note().empty()) {
-            // a rebuilt replay (or a new actions log) is part of the trial's history
-            char secs[32];
-            std::snprintf(secs, sizeof secs, "%.1f", store_.stats().seconds);
-            const std::string line = store_.restore_note() + " (" + secs + " s)";
-            std::printf("%s\n", line.c_str());
-            std::fflush(stdout);
-            std::ofstream(dir_ / "resumes.log", std::ios::app) << "  replay: " << line << "\n";
-          }
-        }
-        if (!r.at_end()) throw sim::StateError("checkpoint has data the code does not read (another version?)");
-        resumed_ = true;
-      } else {
-        std::printf("no checkpoint in %s yet: the trial starts again from step 0\n", (dir_ / "state").c_str());
-      }
-    }
-    const fs::path p = dir_ / "progress.csv";
-    if (fs::exists(p)) fs::resize_file(p, csv_bytes);  // rows after the checkpoint are written again
-    csv_ = std::fopen(p.c_str(), "ab");
-    if (!csv_) throw std::runtime_error("cannot open " + p.string() + ": " + std::strerror(errno));
-    header_ = csv_bytes > 0;
-    last_ = std::chrono::steady_clock::now();
-  }
-  bool resumed() const { return resumed_; }
-
-  // the rows the checkpoint counted must all be in progress.csv (checked before anything changes)
-  void check_progress(uint64_t csv_bytes) const {
-    const fs::path p = dir_ / "progress.csv";
-    const uint64_t have = fs::exists(p) ? fs::file_size(p) : 0;
-    if (have < csv_bytes)
-      throw sim::StateError(p.string() + " holds " + std::to_string(have) + " bytes, but the checkpoint was written "
-                            "when it held " + std::to_string(csv_bytes) + ": rows the trial had written are missing "
-                            "(a folder copied while its trial ran, progress.csv before state/checkpoint.bin?); put "
-                            "back the whole progress.csv of that checkpoint");
-  }
-  std::FILE* csv() const { return csv_; }
-
-  void checkpoint() {
-    if (std::fflush(csv_) != 0 || ::fsync(fileno(csv_)) != 0)
-      throw std::runtime_error("cannot write " + (dir_ / "progress.csv").string() + ": " + std::strerror(errno));
-    uint64_t csv_bytes = uint64_t(std::ftell(csv_));
-    store_.save(trainer_.replay(), [&](sim::StateIO& w) {
-      w.val("csv.bytes", csv_bytes);
-      trainer_.persist(w);
-    });
-    last_ = std::chrono::steady_clock::now();
-  }
-
-  // the trainers' safe-point hook
-  rl::SafePoint hook() {
-    return [this](bool evaluated) {
-      const bool stop = g_signal != 0;
-      const double since = std::chrono::duration<double>(std::chrono::steady_clock::now() - last_).count();
-      const double every = s_["checkpoint_every"];
-      if (stop || (evaluated && s_.flag("checkpoint_at_eval")) || (every > 0 && since >= every)) checkpoint();
-      return stop;
-    };
-  }
-
-  const rl::CheckpointStats& stats() const { return store_.stats(); }
-
-  // one progress row: the fixed columns, then the metrics; the header (fixed names, then the
-  // metric names) before the first row of the file
-  void row(const std::string& fixed_header, const std::string& fixed, const std::vector<std::pair<std::string, double>>& metrics) {
-    std::string h = fixed_header;
-    for (const auto& [k, v] : metrics) h += "," + k;
-    if (!header_) {
-      write(h + "\n");
-      header_ = true;
-      columns_checked_ = true;
-    } else if (!columns_checked_) {
-      // a resumed trial: the rows this binary writes must have the columns of the file's header
-      std::ifstream f(dir_ / "progress.csv");
-      std::string have;
-      std::getline(f, have);
-      if (have != h)
-        throw std::runtime_error((dir_ / "progress.csv").string() + " has the columns\n  " + have +
-                                 "\nbut this binary writes\n  " + h +
-                                 "\n(a binary of another version); resume the trial with the binary that started it");
-      columns_checked_ = true;
-    }
-    std::string line = fixed;
-    for (const auto& [k, v] : metrics) line.append(",").append(exact(v));
-    write(line + "\n");
-    std::fflush(csv_);
-  }
-
- private:
-  fs::path dir_;
-  const Settings& s_;
-  rl::Trainer& trainer_;
-  rl::TrialStore store_;
-  void write(const std::string& text) {
-    if (std::fputs(text.c_str(), csv_) < 0)
-      throw std::runtime_error("cannot write " + (dir_ / "progress.csv").string() + ": " + std::strerror(errno));
-  }
-  std::FILE* csv_ = nullptr;
-  bool header_ = false, resumed_ = false, columns_checked_ = false;
-  std::chrono::steady_clock::time_point last_;
-};
-
 
 // a NaN/inf stopped the trial: everything written is kept, status failed, exit 3
 int trial_failed(const Status& st, const std::string& out, const rl::NonFinite& e) {
@@ -248,62 +74,6 @@ int interrupted(const Status& st, const std::string& out, long steps) {
   std::fprintf(stderr, "interrupted: checkpoint written at step %ld; continue with: fdpi run --resume %s\n", steps,
                out.c_str());
   return 128 + sig;
-}
-
-// the evaluated trainers' progress rows (the FDPI off-policy family, FCSRL)
-struct EvalWriter {
-  Durable& d;
-  bool tty;
-  long total;
-  bool nav;  // navigation envs add the freeze instruments (the evaluation's speed)
-  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
-  long last_bar = 0, steps = 0;
-  void row(const rl::EvalRow& r) {
-    steps = r.steps;
-    char times[64];
-    std::snprintf(times, sizeof times, "%.3f,%.1f", r.time_total, r.fps);
-    const std::string line = std::to_string(r.steps) + "," + exact(r.ep_ret) + "," + exact(r.ep_cost) + "," +
-                             exact(r.ep_len) + "," + exact(r.train_ret) + "," + exact(r.train_cost) + "," + times + "," +
-                             std::to_string(r.updates) + "," + exact(r.feasible_ratio) + "," + exact(r.dual_active) +
-                             "," + exact(r.violation_share) + (nav ? "," + exact(r.speed) + "," + exact(r.still_share) : "");
-    d.row(std::string("TotalEnvSteps,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/EpRet,Train/EpCost,Time/Total,"
-                      "Time/FPS,Train/Updates,FeasibleRatio,DualActive,ViolationShare") +
-              (nav ? ",Metrics/Speed,Metrics/StillShare" : ""),
-          line, r.metrics);
-    if (tty) std::printf("\r\033[K");
-    std::printf("step %9ld  EpRet %9.3f  EpCost %7.2f  EpLen %6.1f  fps %7.0f\n", r.steps, r.ep_ret, r.ep_cost, r.ep_len,
-                r.fps);
-    std::fflush(stdout);
-  }
-  void tick(long s) {
-    steps = s;
-    if (!tty || s - last_bar < 1000) return;
-    last_bar = s;
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double frac = double(s) / double(total);
-    const double eta = frac > 0 ? secs * (1 - frac) / frac : 0;
-    const int w = 30, filled = int(frac * w);
-    std::printf("\r[%.*s%*s] %5.1f%%  %ld/%ld  ETA %4.0fs", filled, "##############################", w - filled, "",
-                100 * frac, s, total, eta);
-    std::fflush(stdout);
-  }
-};
-
-void on_policy_row(Durable& d, const rl::EpochRow& r, bool nav) {
-  char times[64];
-  std::snprintf(times, sizeof times, "%.3f,%.1f", r.time_total, r.fps);
-  const std::string line = std::to_string(r.steps) + "," + std::to_string(r.epoch) + "," + exact(r.ep_ret) + "," +
-                           exact(r.ep_cost) + "," + exact(r.ep_len) + "," + std::to_string(r.episodes) + "," +
-                           exact(r.value_r) + "," + exact(r.value_c) + "," + times +
-                           (nav ? "," + exact(r.speed) + "," + exact(r.still_share) : "");
-  // navigation envs add the freeze instruments: the rollout policy's speed
-  d.row(std::string("TotalEnvSteps,Train/Epoch,Metrics/EpRet,Metrics/EpCost,Metrics/EpLen,Train/Episodes,"
-                    "Value/reward,Value/cost,Time/Total,Time/FPS") +
-            (nav ? ",Metrics/Speed,Metrics/StillShare" : ""),
-        line, r.metrics);
-  std::printf("step %9ld  epoch %4d  EpRet %9.3f  EpCost %7.2f  EpLen %6.1f  fps %7.0f\n", r.steps, r.epoch, r.ep_ret,
-              r.ep_cost, r.ep_len, r.fps);
-  std::fflush(stdout);
 }
 
 Settings merged_settings(const std::string& algo) { return rl::trial_settings(algo); }
@@ -341,7 +111,7 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
     if (rl::is_on_policy(algo)) {
       auto learner = rl::make_on_policy_algorithm(algo, spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
       rl::OnPolicyTrainer trainer(env_id, *learner, s, seed);
-      Durable d(dir, s, trainer);
+      Durable d(dir, s, trainer, g_signal);
       d.open(resume);
       long steps = 0;
       const bool done = trainer.run(
@@ -355,7 +125,7 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
     if (rl::is_fcsrl(algo)) {
       auto learner = rl::make_fcsrl(spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
       rl::FcsrlTrainer trainer(env_id, *learner, s, seed);
-      Durable d(dir, s, trainer);
+      Durable d(dir, s, trainer, g_signal);
       d.open(resume);
       EvalWriter w{d, tty, long(s["steps"]), spec.family == "nav"};
       const bool done = trainer.run([&](const rl::EvalRow& r) { w.row(r); }, [&](long k) { w.tick(k); }, d.hook());
@@ -363,7 +133,7 @@ int run_trial(const std::string& algo, const std::string& env_id, const Settings
     }
     auto learner = rl::make_algorithm(algo, spec.obs_dim, spec.act_dim, s, sim::derive_seed(seed, 7));
     rl::OffPolicyTrainer trainer(env_id, *learner, s, seed);
-    Durable d(dir, s, trainer);
+    Durable d(dir, s, trainer, g_signal);
     d.open(resume);
     EvalWriter w{d, tty, long(s["steps"]), spec.family == "nav"};
     const bool done = trainer.run([&](const rl::EvalRow& r) { w.row(r); }, [&](long k) { w.tick(k); }, d.hook());
@@ -483,7 +253,7 @@ int cmd_resume(const std::string& out, int threads) {
     }
     throw UsageError("fdpi run --resume: " + out + " is still running" + who);
   }
-  Status st{dir};
+  Status st(dir);
   if (fs::exists(dir / "status.json")) st.started = read_json(dir / "status.json").value("started", st.started);
   // every resume is recorded; one by another binary is said aloud (its numbers continue the
   // trial but are not bit-identical to what the first binary would have computed)
@@ -516,51 +286,6 @@ int cmd_resume(const std::string& out, int threads) {
 }
 
 }  // namespace
-
-int cmd_algos(const std::vector<std::string>& argv) {
-  const Args args(argv, {}, {}, "fdpi algos");
-  for (const auto& a : rl::algorithms()) {
-    std::printf("%s: %s\n", a.id.c_str(), a.summary.c_str());
-    const Settings s = merged_settings(a.id);
-    for (const auto& [k, v] : s.values())
-      std::printf("    %-18s %-10g %-26s %s\n", k.c_str(), v, s.range(k).text().c_str(), s.docs().at(k).c_str());
-  }
-  return 0;
-}
-
-int cmd_status(const std::vector<std::string>& argv) {
-  if (argv.empty()) throw UsageError("fdpi status: name one or more run folders");
-  int rc = 0;
-  for (const auto& out : argv) {
-    const fs::path dir(out);
-    if (!fs::exists(dir / "config.json")) {
-      std::printf("%-40s missing (no config.json)\n", out.c_str());
-      rc = 1;
-      continue;
-    }
-    std::string status = "unknown", msg;
-    nlohmann::json st;
-    if (fs::exists(dir / "status.json")) {
-      st = read_json(dir / "status.json");
-      status = st.value("status", "unknown");
-      msg = st.value("message", "");
-    }
-    if (status == "running" && !run_dir_locked(dir)) {
-      status = "interrupted";
-      msg = "its process (pid " + std::to_string(st.value("pid", 0L)) + " on " + st.value("host", std::string("?")) +
-            ") is gone; fdpi run --resume continues it";
-    }
-    long rows = -1;
-    {
-      std::ifstream f(dir / "progress.csv");
-      std::string line;
-      while (std::getline(f, line)) ++rows;
-    }
-    std::printf("%-40s %-12s rows %ld%s%s\n", out.c_str(), status.c_str(), std::max(rows, 0L), msg.empty() ? "" : "  ",
-                msg.c_str());
-  }
-  return rc;
-}
 
 int cmd_run(const std::vector<std::string>& argv) {
   // --set may repeat: collect those first
@@ -624,7 +349,7 @@ int cmd_run(const std::vector<std::string>& argv) {
   const int lock = lock_run_dir(dir);
   if (lock < 0) throw UsageError("fdpi run: " + out + " is in use by another trial");
   write_config(dir, algo, env_id, seed, s);
-  Status st{dir};
+  Status st(dir);
   const int rc = run_trial(algo, env_id, s, seed, dir, out, false, st);
   ::close(lock);
   return rc;

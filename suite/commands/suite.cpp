@@ -25,6 +25,7 @@
 #include "suite/args.hpp"
 #include "suite/campaign/campaign.hpp"
 #include "suite/campaign/store.hpp"
+#include "suite/campaign/suite_lock.hpp"
 #include "suite/cluster/shard.hpp"
 #include "suite/commands/commands.hpp"
 #include "suite/paths.hpp"
@@ -43,61 +44,8 @@ extern "C" void on_suite_signal(int sig) {
   g_signals = g_signals + 1;
 }
 
-std::string hms(double s) {
-  char b[32];
-  if (s < 60) std::snprintf(b, sizeof b, "%.0f s", s);
-  else if (s < 3600) std::snprintf(b, sizeof b, "%.1f min", s / 60);
-  else std::snprintf(b, sizeof b, "%.1f h", s / 3600);
-  return b;
-}
 
-void import_folder(Store& store, const fs::path& dir, const std::string& id, const std::string& campaign) {
-  TrialRecord t = read_trial_folder(dir);
-  t.id = id;
-  t.campaign = campaign;
-  store.put_trial(t);
-  if (fs::exists(dir / "progress.csv")) store.put_rows(id, read_progress(dir / "progress.csv"));
-}
 
-int list() {
-  const std::string dir = suites_dir();
-  if (!fs::exists(dir)) throw UsageError("fdpi suite list: no campaign folder " + dir);
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().extension() == ".toml") files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  for (const auto& f : files) {
-    const Campaign c = load_campaign(f.string());
-    std::printf("%-14s %5zu trials  %-28s %s\n", f.stem().c_str(), c.trials.size(), c.estimate.c_str(),
-                c.purpose.c_str());
-  }
-  return 0;
-}
-
-int show(const std::string& name) {
-  const Campaign c = load_campaign(campaign_path(name));
-  std::printf("campaign %s (%s): %s\n", c.name.c_str(), c.file.c_str(), c.purpose.c_str());
-  std::printf("%zu algorithms x %zu envs x %zu seeds x %ld env steps = %zu trials; normaliser %s\n", c.algos.size(),
-              c.envs.size(), c.seeds.size(), c.steps, c.trials.size(),
-              c.normaliser.empty() ? c.normaliser_table.c_str() : c.normaliser.c_str());
-  double core_s = 0;
-  std::printf("%-14s %-12s %-32s %5s %10s  %s\n", "id", "algo", "env", "seed", "core time", "settings");
-  for (const TrialSpec& t : c.trials) {
-    const double s = trial_core_seconds(t);
-    core_s += s;
-    std::string sets;
-    for (const auto& [k, v] : t.sets) {
-      char b[64];
-      std::snprintf(b, sizeof b, "%s%s=%g", sets.empty() ? "" : " ", k.c_str(), v);
-      sets += b;
-    }
-    std::printf("%-14s %-12s %-32s %5llu %10s  %s\n", t.id.c_str(), t.algo.c_str(), t.env.c_str(),
-                (unsigned long long)t.seed, hms(s).c_str(), sets.c_str());
-  }
-  std::printf("estimate: %.2f core-hours (from this machine's measured throughput per algorithm; %s)\n", core_s / 3600,
-              c.estimate.c_str());
-  return 0;
-}
 
 struct Running {
   pid_t pid;
@@ -105,71 +53,6 @@ struct Running {
   std::chrono::steady_clock::time_point start;
 };
 
-// The campaign folder's lock: an flock on DIR/.suite.lock, which the kernel releases when the
-// suite dies (kill -9 included). Close-on-exec, so that no trial inherits it and outlives the
-// suite holding it. The file names its holder (pid, host, start), for the message of a refused
-// second campaign and for the note when a rerun takes over from a suite that is gone.
-int take_suite_lock(const fs::path& path, const std::string& what) {
-  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot open " + path.string() + ": " + std::strerror(errno));
-  std::string holder;
-  {
-    char buf[512] = {0};
-    const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
-    if (n > 0) holder.assign(buf, size_t(n));
-    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
-  }
-  const long holder_pid = holder.rfind("pid ", 0) == 0 ? std::atol(holder.c_str() + 4) : 0;
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-    ::close(fd);
-    std::string msg = "fdpi suite run: another campaign is running in " + path.parent_path().string() + what;
-    if (!holder.empty()) msg += " (" + holder + ")";
-    if (holder_pid > 0 && ::kill(pid_t(holder_pid), 0) != 0 && errno == ESRCH)
-      msg += "; that suite is gone, but a process it started still holds " + path.string() +
-             " (`fuser " + path.string() + "` names it)";
-    throw UsageError(msg);
-  }
-  if (holder_pid > 0 && holder_pid != long(getpid()) && ::kill(pid_t(holder_pid), 0) != 0 && errno == ESRCH)
-    std::printf("taking over %s from suite pid %ld, which is gone (killed, or its machine stopped); "
-                "its interrupted trials are resumed\n", path.filename().c_str(), holder_pid);
-  char host[256] = {0};
-  gethostname(host, sizeof host - 1);
-  std::string mine = "pid ";
-  mine += std::to_string(long(getpid()));
-  mine += " on ";
-  mine += host;
-  mine += " since ";
-  mine += utc_now();
-  mine += '\n';
-  if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, mine.data(), mine.size(), 0) != ssize_t(mine.size()))
-    std::fprintf(stderr, "warning: cannot write the holder into %s: %s\n", path.c_str(), std::strerror(errno));
-  return fd;
-}
-
-// held for the suite's lifetime; on every way out but a kill, the holder's line is cleared
-// (so that only a suite that died leaves one for the next run to report)
-struct SuiteLock {
-  int fd;
-  SuiteLock(const fs::path& path, const std::string& what) : fd(take_suite_lock(path, what)) {}
-  ~SuiteLock() {
-    if (::ftruncate(fd, 0) != 0) std::fprintf(stderr, "warning: cannot clear the suite lock: %s\n", std::strerror(errno));
-    ::close(fd);
-  }
-  SuiteLock(const SuiteLock&) = delete;
-  SuiteLock& operator=(const SuiteLock&) = delete;
-};
-
-// A trial still marked running when its campaign starts: after `kill -9` of a suite, its
-// trials receive SIGTERM (their parent-death signal), write a checkpoint and stop, which takes
-// a moment. Wait for that (up to `seconds`) instead of refusing the rerun.
-bool wait_until_stopped(const fs::path& dir, double seconds) {
-  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (run_dir_locked(dir)) {
-    if (std::chrono::steady_clock::now() > until) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  return true;
-}
 
 int run(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi suite run: name a campaign (NAME or FILE.toml)");
@@ -237,7 +120,7 @@ int run(const std::vector<std::string>& argv) {
         pending.push_back(i);
       } else {
         ++skipped;
-        import_folder(store, dir, t.id, c.name);
+        import_trial_folder(store, dir, t.id, c.name);
       }
     } else if (st == "failed") {
       if (retry) {
@@ -246,7 +129,7 @@ int run(const std::vector<std::string>& argv) {
       } else {
         ++failed_before;
         failed_list.push_back(t.folder() + ": " + reason + " (failed earlier)");
-        import_folder(store, dir, t.id, c.name);
+        import_trial_folder(store, dir, t.id, c.name);
         std::printf("failed earlier (not rerun; --retry-failed reruns): %s: %s\n", t.folder().c_str(), reason.c_str());
       }
     } else if (st == "running") {
@@ -258,7 +141,7 @@ int run(const std::vector<std::string>& argv) {
       resume[i] = trial_state(dir, commit_of, reason) == "interrupted";
       if (!resume[i] && trial_state(dir, commit_of, reason) == "finished") {
         ++skipped;
-        import_folder(store, dir, t.id, c.name);
+        import_trial_folder(store, dir, t.id, c.name);
         continue;
       }
       pending.push_back(i);
@@ -370,7 +253,7 @@ int run(const std::vector<std::string>& argv) {
     const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     const fs::path dir = trial_dir(t);
     try {
-      import_folder(store, dir, t.id, c.name);
+      import_trial_folder(store, dir, t.id, c.name);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "warning: %s: %s\n", dir.c_str(), e.what());
     }
@@ -410,36 +293,6 @@ int run(const std::vector<std::string>& argv) {
   return 0;
 }
 
-int import(const std::vector<std::string>& argv) {
-  std::vector<std::string> dirs;
-  std::string store_path;
-  for (size_t i = 0; i < argv.size(); ++i) {
-    if (argv[i] == "--store") {
-      if (i + 1 >= argv.size()) throw UsageError("fdpi suite import: --store needs a file");
-      store_path = argv[++i];
-    } else if (argv[i].rfind("--", 0) == 0) {
-      throw UsageError("fdpi suite import: unknown option '" + argv[i] + "' (options: --store FILE)");
-    } else {
-      dirs.push_back(argv[i]);
-    }
-  }
-  if (dirs.empty() || store_path.empty()) throw UsageError("fdpi suite import: usage: fdpi suite import DIR... --store FILE");
-  Store store(store_path);
-  int n = 0;
-  for (const auto& d : dirs) {
-    const RunInfo r = read_run(d);
-    // the id of an imported folder: its identity as the campaign grid would compute it
-    std::map<std::string, double> sets;
-    const rl::Settings def = rl::trial_settings(r.algo);
-    for (const auto& [k, v] : r.settings.values())
-      if (def.has(k) && def[k] != v && k != "steps") sets[k] = v;
-    const std::string id = trial_id(r.algo, r.env, r.seed, long(r.settings["steps"]), sets);
-    import_folder(store, d, id, "imported");
-    ++n;
-  }
-  std::printf("imported %d run folders into %s\n", n, store_path.c_str());
-  return 0;
-}
 
 }  // namespace
 
@@ -451,13 +304,13 @@ int cmd_suite(const std::vector<std::string>& argv) {
   if (argv.empty()) throw UsageError("fdpi suite: " + usage);
   const std::vector<std::string> rest(argv.begin() + 1, argv.end());
   try {
-    if (argv[0] == "list") return list();
+    if (argv[0] == "list") return suite_list();
     if (argv[0] == "show") {
       if (rest.size() != 1) throw UsageError("fdpi suite show: name one campaign");
-      return show(rest[0]);
+      return suite_show(rest[0]);
     }
     if (argv[0] == "run") return run(rest);
-    if (argv[0] == "import") return import(rest);
+    if (argv[0] == "import") return suite_import(rest);
     if (argv[0] == "merge") return suite_merge(rest);
     if (argv[0] == "status") return suite_status(rest);
     if (argv[0] == "slurm") return suite_slurm(rest);

@@ -212,6 +212,7 @@ TEST_CASE("the SVG chart is well-formed and carries its series") {
 
 #include "suite/args.hpp"
 #include "suite/paths.hpp"
+#include "suite/score/paradox.hpp"
 #include "suite/score/regress.hpp"
 
 namespace {
@@ -310,4 +311,25 @@ TEST_CASE("paths: names are identifiers, composed paths stay inside their folder
   CHECK_THROWS_AS(shell_word("a'b", "x"), UsageError);
   CHECK_THROWS_AS(shell_word("a\nb", "x"), UsageError);
   CHECK_THROWS_AS(shell_word(std::string("a\0b", 3), "x"), UsageError);
+}
+
+TEST_CASE("paradox statistics: seed means and sds, Welch's standard error and df, by hand") {
+  CHECK(mean_of({1, 2, 6}) == 3);
+  CHECK(seed_sd({1, 2, 6}, 3) == doctest::Approx(std::sqrt(7.0)));  // (4 + 1 + 9) / 2
+  CHECK(std::isnan(seed_sd({5}, 5)));
+  // a: mean 10, sd 2, n 4; b: mean 7, sd 1, n 3 → se² = 4/4 + 1/3, df = (4/3)² / (1/3 + (1/9)/2)
+  const Spread s = spread(10, 2, 4, 7, 1, 3);
+  CHECK(s.diff == 3);
+  CHECK(s.se == doctest::Approx(std::sqrt(4.0 / 3)));
+  CHECK(s.z == doctest::Approx(3 / std::sqrt(4.0 / 3)));
+  CHECK(s.df == doctest::Approx((16.0 / 9) / (1.0 / 3 + 1.0 / 18)));
+  CHECK(s.text().find("beyond 2 standard errors") != std::string::npos);
+  CHECK(std::isnan(spread(1, 0, 1, 2, 1, 3).se));
+  CHECK(spread(1, 0, 1, 2, 1, 3).text() == "no seed spread (one seed on a side)");
+  // the last-10 % mean of a column; NaN when a row lacks it
+  std::vector<EvalRecord> rows(20);
+  for (int i = 0; i < 20; ++i) rows[size_t(i)].metrics["Metrics/Speed"] = i;
+  CHECK(tail_mean(rows, "Metrics/Speed") == doctest::Approx(18.5));  // rows 18 and 19
+  rows[3].metrics.erase("Metrics/Speed");
+  CHECK(std::isnan(tail_mean(rows, "Metrics/Speed")));
 }
