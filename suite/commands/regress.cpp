@@ -13,6 +13,7 @@
 // Columns added since a platform's rows were recorded are named and left out of the comparison;
 // a golden column that is gone is a move.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -279,6 +280,16 @@ int cmd_regress(const std::vector<std::string>& argv) {
     j["scores"] = nlohmann::ordered_json::array();
     for (const auto& s : cur)
       j["scores"].push_back({{"algo", s.algo}, {"env", s.env}, {"seed", s.seed}, {"ret", s.ret}, {"cost", s.cost}});
+    {  // the power of the gate this reference makes (the campaign compared with itself)
+      const double tr0 = j["tolerance"]["return"].get<double>(), tc0 = j["tolerance"]["cost"].get<double>();
+      const RegressResult self = regress(cur, cur, normaliser, tr0, tc0, 100, 0);
+      nlohmann::ordered_json p = nlohmann::ordered_json::object();
+      for (const auto& l : self.lines)
+        p[l.algo] = {{"return_drop", std::isnan(l.mde_ret) ? nlohmann::ordered_json() : nlohmann::ordered_json(l.mde_ret)},
+                     {"cost_rise", std::isnan(l.mde_cost) ? nlohmann::ordered_json() : nlohmann::ordered_json(l.mde_cost)},
+                     {"reference_return", l.ref_ret}, {"reference_cost", l.ref_cost}};
+      j["minimum_detectable_effect"] = p;
+    }
     std::ofstream f(ref_path);
     if (!f) throw std::runtime_error("cannot write " + ref_path);
     f << j.dump(1) << "\n";
@@ -352,6 +363,20 @@ int cmd_regress(const std::vector<std::string>& argv) {
                 : l.cost_rise             ? "COST RISE"
                                           : "ok");
   }
+  std::printf("\nthe gate's power: the smallest shift of the normalised mean it flags with probability >= 80 %% "
+              "(minimum detectable effect, from the reference's per-seed spread; its share of the reference's value)\n");
+  std::printf("%-16s %22s %22s\n", "algorithm", "return drop", "cost rise");
+  for (const auto& l : r.lines) {
+    auto cell = [](double mde, double refv) {
+      char b[64];
+      if (std::isnan(mde)) return std::string("(one seed)");
+      if (std::abs(refv) > 1e-9) std::snprintf(b, sizeof b, "%.3f (%.0f %%)", mde, 100 * mde / std::abs(refv));
+      else std::snprintf(b, sizeof b, "%.3f", mde);
+      return std::string(b);
+    };
+    std::printf("%-16s %22s %22s\n", l.algo.c_str(), cell(l.mde_ret, l.ref_ret).c_str(), cell(l.mde_cost, l.ref_cost).c_str());
+  }
+  std::printf("\n");
   for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
   if (!r.missing.empty()) {  // a reference cell left out is a check not made, never a pass
     std::string m;
@@ -361,6 +386,23 @@ int cmd_regress(const std::vector<std::string>& argv) {
   std::printf("%s\n", r.failed           ? "REGRESSION: see the table above"
                        : r.missing.empty() ? "no regression shown"
                                            : "INCOMPLETE: no regression shown on what was compared, the rest was not checked");
+  // the verdict in plain words, one line
+  int same = 0;
+  std::string moved;
+  for (const auto& l : r.lines) {
+    if (!l.ret_drop && !l.cost_rise) {
+      ++same;
+      continue;
+    }
+    if (!moved.empty()) moved += ", ";
+    moved += l.algo;
+    moved += l.ret_drop && l.cost_rise ? " (return down, cost up)" : l.ret_drop ? " (return down)" : " (cost up)";
+  }
+  const int n = int(r.lines.size());
+  std::printf("verdict: %s on %d of %d algorithms (tolerance %g return, %g cost, normalised; family-wise 95 %%)%s%s\n",
+              moved.empty() ? "matches the committed reference within tolerance" : "differs from the committed reference",
+              moved.empty() ? same : n - same, n, tr, tc, moved.empty() ? "" : ": ", moved.c_str());
+  if (!r.missing.empty()) std::printf("         %zu reference cells not checked (above)\n", r.missing.size());
   return r.failed || !r.missing.empty() ? 1 : 0;
 }
 

@@ -20,7 +20,26 @@ double pct(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
+double sample_var(const std::vector<double>& v) {
+  if (v.size() < 2) return std::nan("");
+  double m = 0, ss = 0;
+  for (double x : v) m += x / double(v.size());
+  for (double x : v) ss += (x - m) * (x - m);
+  return ss / double(v.size() - 1);
+}
+
 }  // namespace
+
+double normal_quantile(double p) {
+  // bisection on Phi(z) = erfc(-z / sqrt 2) / 2, monotone; 200 halvings of [-40, 40] reach the
+  // double's resolution
+  double lo = -40, hi = 40;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
 
 RegressResult regress(const std::vector<TrialScore>& current, const std::vector<TrialScore>& reference,
                       const std::string& normaliser, double tol_ret, double tol_cost, int bootstrap, uint64_t seed) {
@@ -101,6 +120,20 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
     }
     L.d_ret_lo = pct(dr, tail), L.d_ret_hi = pct(dr, 1 - tail);
     L.d_cost_lo = pct(dc, tail), L.d_cost_hi = pct(dc, 1 - tail);
+    // the power of this comparison (regress.hpp): the normal approximation of the interval
+    {
+      double vr = 0, vc = 0;
+      int nr = 0, nc = 0;
+      for (const auto& e : envs) {
+        const auto [yr, yc] = yard.at(e);
+        const Cell& k = ref.at({algo, e});
+        if (yr != 0) vr += sample_var(k.rets) / (double(k.n) * yr * yr), ++nr;
+        if (yc != 0) vc += sample_var(k.costs) / (double(k.n) * yc * yc), ++nc;
+      }
+      const double z = normal_quantile(1 - tail) + normal_quantile(0.8);
+      L.mde_ret = nr ? tol_ret + z * std::sqrt(2 * vr) / nr : std::nan("");
+      L.mde_cost = nc ? tol_cost + z * std::sqrt(2 * vc) / nc : std::nan("");
+    }
     L.ret_drop = L.d_ret_hi < -tol_ret;
     L.cost_rise = L.d_cost_lo > tol_cost;
     out.failed = out.failed || L.ret_drop || L.cost_rise;

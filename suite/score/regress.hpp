@@ -20,6 +20,12 @@ struct RegressLine {
   double ref_ret = 0, cur_ret = 0, d_ret = 0, d_ret_lo = 0, d_ret_hi = 0;
   double ref_cost = 0, cur_cost = 0, d_cost = 0, d_cost_lo = 0, d_cost_hi = 0;
   bool ret_drop = false, cost_rise = false;
+  // the gate's power: the smallest shift of the normalised mean (return down, cost up) that it
+  // flags with probability >= 80 % at its family-wise false-alarm rate, from the reference's
+  // per-seed spread, both sides with the reference's seeds per cell: tolerance + (z_{1-tail} +
+  // z_{0.8}) * sqrt(2) * se, se the standard error of the reference's normalised mean (NaN
+  // with one seed in a cell)
+  double mde_ret = 0, mde_cost = 0;
 };
 
 struct RegressResult {
@@ -30,6 +36,9 @@ struct RegressResult {
   int comparisons = 0;  // m: return and cost per algorithm
   double level = 0;     // each interval's coverage, 1 − 0.05/m
 };
+
+// the standard normal quantile Phi^{-1}(p), 0 < p < 1
+double normal_quantile(double p);
 
 RegressResult regress(const std::vector<TrialScore>& current, const std::vector<TrialScore>& reference,
                       const std::string& normaliser, double tol_ret, double tol_cost, int bootstrap, uint64_t seed);

@@ -333,3 +333,49 @@ TEST_CASE("paradox statistics: seed means and sds, Welch's standard error and df
   rows[3].metrics.erase("Metrics/Speed");
   CHECK(std::isnan(tail_mean(rows, "Metrics/Speed")));
 }
+
+TEST_CASE("regress: the minimum detectable effect is the shift flagged 80 % of the time (checked by simulation)") {
+  CHECK(normal_quantile(0.5) == doctest::Approx(0).epsilon(1e-12));
+  CHECK(normal_quantile(0.975) == doctest::Approx(1.959964).epsilon(1e-6));
+  CHECK(normal_quantile(0.8) == doctest::Approx(0.841621).epsilon(1e-6));
+  // by hand: x's cost on e1 and e2 has sd 0.3 around 2 over 10 seeds, ppo's cost 5; normalised
+  // se = (1/2) sqrt(2 * 0.09 / (10 * 25)) per side; m = 4 comparisons → z = Phi^-1(1 - 0.025/4)
+  const auto ref = campaign(1, 8, 2);
+  const RegressResult self = regress(ref, ref, "ppo", 0.1, 0.1, 200, 0);
+  const RegressLine* x = nullptr;
+  for (const auto& l : self.lines)
+    if (l.algo == "x") x = &l;
+  REQUIRE(x);
+  const Cells c = cells_of(ref);
+  double v = 0;
+  for (const char* e : {"e1", "e2"}) {
+    const Cell& k = c.at({"x", e});
+    double m = 0, ss = 0;
+    for (double y : k.costs) m += y / 10;
+    for (double y : k.costs) ss += (y - m) * (y - m);
+    v += ss / 9 / (10 * c.at({"ppo", e}).cost * c.at({"ppo", e}).cost);
+  }
+  const double z = normal_quantile(1 - 0.025 / 4) + normal_quantile(0.8);
+  CHECK(x->mde_cost == doctest::Approx(0.1 + z * std::sqrt(2 * v) / 2));
+  // simulation: the MDE of the true spread (sd 0.3, ppo's cost 5; the reference's own estimate
+  // above varies with its seeds), fresh reference and campaign pairs, the campaign's x cost
+  // raised by it (times ppo's cost 5 in raw units): flagged near 80 % of the time, and almost
+  // never unshifted
+  const double mde_true = 0.1 + z * std::sqrt(2 * 2 * 0.09 / (10 * 25.0)) / 2;
+  const double shift = mde_true * 5;
+  int flagged = 0, alarms = 0;
+  const int reps = 300;
+  for (int k = 0; k < reps; ++k) {
+    const auto r = campaign(1000 + 2 * uint64_t(k), 8, 2);
+    const auto up = campaign(1001 + 2 * uint64_t(k), 8, 2 + shift);
+    const auto same = campaign(1001 + 2 * uint64_t(k), 8, 2);
+    for (const auto& l : regress(up, r, "ppo", 0.1, 0.1, 400, uint64_t(k)).lines)
+      if (l.algo == "x") flagged += l.cost_rise;
+    for (const auto& l : regress(same, r, "ppo", 0.1, 0.1, 400, uint64_t(k)).lines)
+      if (l.algo == "x") alarms += l.cost_rise;
+  }
+  MESSAGE("shifted by the MDE " << mde_true << ": flagged " << flagged << " of " << reps << "; unshifted: " << alarms);
+  CHECK(flagged >= int(0.70 * reps));
+  CHECK(flagged <= int(0.92 * reps));
+  CHECK(alarms <= int(0.02 * reps));
+}
