@@ -22,11 +22,16 @@ python: deps $(BUILD)/CMakeCache.txt
 	@cmake --build $(BUILD) -j $(JOBS) --target python
 
 # The main job: the `quick` campaign (data/suites/quick.toml), then its report with the
-# PPO-normalised cost-return table. A second `make run` reuses the finished trials.
+# PPO-normalised cost-return table, then `fdpi regress` against the committed reference: its
+# verdict says whether this machine reproduces it (a difference is reported, not a make error).
+# A second `make run` reuses the finished trials.
 RUN_DIR ?= runs/quick
-run: build
+run: deps $(BUILD)/CMakeCache.txt
+	@cmake --build $(BUILD) -j $(JOBS) --target fdpi
 	@$(BUILD)/fdpi suite run quick --out $(RUN_DIR)
 	@$(BUILD)/fdpi report $(RUN_DIR)
+	@echo; echo "Does this machine reproduce the committed results? (data/regress/quick-reference.json)"
+	@$(BUILD)/fdpi regress $(RUN_DIR) --reference data/regress/quick-reference.json; [ $$? -le 1 ]
 
 # One SAC-FDPI trial on SafetyPointGoal1-v0 (the previous main job)
 RUN_STEPS ?= 30000
