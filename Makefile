@@ -65,10 +65,14 @@ mutation-check: build
 	@for p in tests/mutations/*.patch; do scripts/regress_check.sh --mutation $$p || exit 1; done
 	@scripts/regress_check.sh --seeds 10-19
 
+# The unit tests and the CLI tests under AddressSanitizer + UndefinedBehaviorSanitizer (-O1, the
+# fdpi binary and the unit-test binary only). The kill -9 durability test (cli.resume: 7 min
+# under the sanitizers, 3 in the plain build) runs in `make test` only; ASAN_TESTS_ALL=1 runs it too.
+ASAN_EXCLUDE = $(if $(ASAN_TESTS_ALL),,-E '^cli\.resume$$')
 test-asan: deps
-	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFDPI_SANITIZE=ON -DFDPI_BENCH=OFF $(CMAKE_FLAGS) >/dev/null
-	@cmake --build $(ASAN_BUILD) -j $(JOBS)
-	@cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS)
+	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g -DNDEBUG" -DFDPI_SANITIZE=ON -DFDPI_BENCH=OFF $(CMAKE_FLAGS) >/dev/null
+	@cmake --build $(ASAN_BUILD) -j $(JOBS) --target fdpi fdpi_tests
+	@cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS) $(ASAN_EXCLUDE)
 
 bench: build
 	@$(BUILD)/bench_env --benchmark_counters_tabular=true
