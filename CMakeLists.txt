@@ -39,6 +39,8 @@ endif()
 # so breaks the static link)
 find_package(OpenMP REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# Boost.Math (header-only, Debian's libboost-math-dev): Student's t for the regression gate
+find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS headers)
 
 # ---- Box2D, static, from Debian's source package ----------------------------
 if(NOT EXISTS "${FDPI_BOX2D_SRC}/src/CMakeLists.txt")
@@ -99,7 +101,7 @@ target_include_directories(fdpi_suite PUBLIC ${CMAKE_SOURCE_DIR})
 target_compile_definitions(fdpi_suite PUBLIC FDPI_VERSION="${PROJECT_VERSION}" FDPI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # SQLite (Debian's static libsqlite3.a): the campaigns' results store
 find_library(FDPI_SQLITE_LIB NAMES libsqlite3.a sqlite3 REQUIRED)
-target_link_libraries(fdpi_suite PUBLIC fdpi_sim fdpi_rl ${FDPI_SQLITE_LIB} dl m)
+target_link_libraries(fdpi_suite PUBLIC fdpi_sim fdpi_rl ${FDPI_SQLITE_LIB} Boost::headers dl m)
 # the commit the binary comes from, regenerated at every build (scripts/commit.cmake)
 add_custom_target(fdpi_commit ALL
   COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/fdpi_commit.hpp

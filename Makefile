@@ -63,7 +63,7 @@ regress: build
 # temporary clone) and must make `fdpi regress` fail; and other seeds must pass (no false alarm)
 mutation-check: build
 	@for p in tests/mutations/*.patch; do scripts/regress_check.sh --mutation $$p || exit 1; done
-	@scripts/regress_check.sh --seeds 10-19
+	@scripts/regress_check.sh --seed-offset 100
 
 # The unit tests and the CLI tests under AddressSanitizer + UndefinedBehaviorSanitizer (-O1, the
 # fdpi binary and the unit-test binary only). The kill -9 durability test (cli.resume: 7 min

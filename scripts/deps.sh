@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-PKGS="cmake g++ make pkgconf libeigen3-dev pybind11-dev python3-dev python3-numpy python3-pytest libbox2d-dev libode-dev libccd-dev doctest-dev libbenchmark-dev zlib1g-dev nlohmann-json3-dev libsqlite3-dev libtomlplusplus-dev libxsmm-dev python3 dpkg-dev file"
+PKGS="cmake g++ make pkgconf libeigen3-dev pybind11-dev python3-dev python3-numpy python3-pytest libbox2d-dev libode-dev libccd-dev doctest-dev libbenchmark-dev zlib1g-dev nlohmann-json3-dev libsqlite3-dev libtomlplusplus-dev libboost-math-dev libxsmm-dev python3 dpkg-dev file"
 BOX2D_DIR=.deps/box2d
 
 SUDO=""

@@ -3,9 +3,15 @@
 # `fdpi regress` against the committed reference (data/regress/ci-reference.json).
 #
 #   scripts/regress_check.sh                       the build in build/ (what .ci/run does)
-#   scripts/regress_check.sh --seeds 10-19         the same binary on other seeds (a false-alarm check)
+#   scripts/regress_check.sh --seed-offset 100     the same binary on other seeds: every seed of the
+#                                                  campaign (and of each algorithm's own grid) + 100
+#                                                  (a false-alarm check, unpaired)
 #   scripts/regress_check.sh --mutation FILE.patch HEAD with the patch applied, built in a
 #                                                  temporary clone (a check that regress has teeth)
+#
+#   scripts/regress_check.sh --mutation P --algos sac-lag   only those algorithms' trials; the verdict
+#                                                  is "fail" when one of them is flagged (a patch's
+#                                                  first line "algos: a, b" gives them by default)
 #
 # Options: --out DIR (the campaign folder; default runs/regress-check/<what>), --jobs N,
 # --expect fail|pass (exit 0 only when regress gave that verdict; default pass, and fail for
@@ -14,11 +20,12 @@
 set -uo pipefail
 SRC=$(cd "$(dirname "$0")/.." && pwd)
 REF="$SRC/data/regress/ci-reference.json"
-seeds="" mutation="" out="" jobs=$(nproc) expect=""
-usage() { echo "usage: $0 [--seeds A-B] [--mutation FILE.patch] [--out DIR] [--jobs N] [--expect fail|pass]" >&2; exit 2; }
+offset="" algos="" mutation="" out="" jobs=$(nproc) expect=""
+usage() { echo "usage: $0 [--seed-offset K] [--mutation FILE.patch] [--algos A,B] [--out DIR] [--jobs N] [--expect fail|pass]" >&2; exit 2; }
 while [ $# -gt 0 ]; do
   case "$1" in
-    --seeds) seeds=${2:-}; shift 2 || usage ;;
+    --seed-offset) offset=${2:-}; shift 2 || usage ;;
+    --algos) algos=${2:-}; shift 2 || usage ;;
     --mutation) mutation=${2:-}; shift 2 || usage ;;
     --out) out=${2:-}; shift 2 || usage ;;
     --jobs) jobs=${2:-}; shift 2 || usage ;;
@@ -52,15 +59,33 @@ if [ -n "$mutation" ]; then
   campaign="$tmp/src/data/suites/ci.toml"
 fi
 [ -x "$F" ] || { echo "no binary $F (make build first)" >&2; exit 2; }
+# the algorithms a patch breaks, from its first line ("algos: a, b"), unless --algos names them
+if [ -n "$mutation" ] && [ -z "$algos" ]; then
+  algos=$(sed -n '1s/^algos: *//p' "$mutation" | tr -d ' ')
+fi
+if [ -n "$algos" ]; then
+  [[ "$algos" =~ ^[a-z0-9-]+(,[a-z0-9-]+)*$ ]] || { echo "--algos must be a comma-separated list of algorithm ids, got '$algos'" >&2; exit 2; }
+  # the campaign with only those algorithms: its algos line, and the [algo.X] tables of the others dropped
+  awk -v keep="$algos" '
+    BEGIN { n = split(keep, k, ","); for (i = 1; i <= n; i++) want[k[i]] = 1 }
+    /^algos = / { s = "algos = ["; m = 0; for (i = 1; i <= n; i++) s = s (m++ ? ", " : "") "\"" k[i] "\""; print s "]"; next }
+    /^\[/ { skip = 0; if (match($0, /^\[algo\.[a-z0-9-]+\]/)) { a = substr($0, 7, RLENGTH - 7); skip = !(a in want) } }
+    !skip { print }' "$campaign" > "$tmp/ci-algos.toml" || { echo "cannot restrict $campaign to $algos" >&2; exit 2; }
+  campaign="$tmp/ci-algos.toml"
+  what="$what-$(echo "$algos" | tr , +)"
+fi
 
-if [ -n "$seeds" ]; then
-  [[ "$seeds" =~ ^([0-9]+)-([0-9]+)$ ]] && [ "${BASH_REMATCH[1]}" -le "${BASH_REMATCH[2]}" ] ||
-    { echo "--seeds must be A-B with A <= B, got '$seeds'" >&2; exit 2; }
-  list=$(seq -s ", " "${BASH_REMATCH[1]}" "${BASH_REMATCH[2]}")
-  sed "s/^seeds = .*/seeds = [$list]/" "$campaign" > "$tmp/ci.toml"
-  grep -q "^seeds = \[$list\]" "$tmp/ci.toml" || { echo "cannot set the seeds of $campaign" >&2; exit 2; }
+if [ -n "$offset" ]; then
+  [[ "$offset" =~ ^[1-9][0-9]{0,5}$ ]] || { echo "--seed-offset must be an integer in [1, 999999], got '$offset'" >&2; exit 2; }
+  # seeds = N -> [K, .., K+N-1]; seeds = [a, b] -> [a+K, b+K]
+  awk -v k="$offset" '
+    /^seeds = [0-9]+ *$/ { n = $3; s = "seeds = ["; for (i = 0; i < n; i++) s = s (i ? ", " : "") (i + k); print s "]"; next }
+    /^seeds = \[[0-9, ]*\] *$/ { line = $0; sub(/^seeds = \[/, "", line); sub(/\] *$/, "", line); m = split(line, a, /, */)
+      s = "seeds = ["; for (i = 1; i <= m; i++) s = s (i > 1 ? ", " : "") (a[i] + k); print s "]"; next }
+    /^seeds *=/ { print "unparsed: " $0 > "/dev/stderr"; exit 3 }
+    { print }' "$campaign" > "$tmp/ci.toml" || { echo "cannot shift the seeds of $campaign" >&2; exit 2; }
   campaign="$tmp/ci.toml"
-  what="$what-seeds-$seeds"
+  what="$what-seeds+$offset"
 fi
 [ -z "$out" ] && out="$SRC/runs/regress-check/$what"
 mkdir -p "$(dirname "$out")" || exit 2
@@ -70,11 +95,16 @@ start=$(date +%s)
 "$F" suite run "$campaign" --out "$out" --jobs "$jobs" > "$out.log" 2>&1 ||
   { tail -20 "$out.log"; echo "the ci campaign did not finish (log: $out.log)" >&2; exit 2; }
 echo "campaign finished in $(( $(date +%s) - start )) s"
-"$F" regress "$out" --reference "$REF"
-rc=$?
+"$F" regress "$out" --reference "$REF" | tee "$out.regress"
+rc=${PIPESTATUS[0]}
 [ $rc -eq 2 ] && exit 2
 verdict=pass
-[ $rc -eq 1 ] && verdict=fail
+if [ -n "$algos" ]; then  # the others are NOT CHECKED (exit 1): the verdict is whether one of these is flagged
+  pat="^($(echo "$algos" | sed 's/,/|/g')) .*(COST RISE|RETURN DROP)"
+  grep -Eq "$pat" "$out.regress" && verdict=fail
+else
+  [ $rc -eq 1 ] && verdict=fail
+fi
 if [ "$verdict" = "$expect" ]; then
   echo "regress check ($what): verdict $verdict, as expected"
   exit 0

@@ -88,6 +88,16 @@ json.dump(j, open(sys.argv[2], "w"))
 PY
 "$F" regress "$tmp/c" --reference "$tmp/ref-better.json" > "$tmp/reg2" 2>&1
 [ $? -eq 1 ] && grep -q "^sac .*RETURN DROP" "$tmp/reg2" || { say "regress: the planted drop was not caught"; cat "$tmp/reg2"; }
+# the statistic is chosen when the reference is written, and read from it when checking
+"$F" regress "$tmp/c" --reference "$tmp/ref-cm.json" --update --statistic curve-mean > /dev/null 2>&1 || say "regress --update --statistic"
+grep -q '"statistic": "curve-mean"' "$tmp/ref-cm.json" || say "regress: the reference does not record its statistic"
+"$F" regress "$tmp/c" --reference "$tmp/ref-cm.json" > "$tmp/reg4" 2>&1 && grep -q "statistic curve-mean" "$tmp/reg4" ||
+  { say "regress: the curve-mean reference"; cat "$tmp/reg4"; }
+"$F" regress "$tmp/c" --reference "$tmp/ref-cm.json" --statistic last-10% > "$tmp/reg4" 2>&1
+[ $? -eq 2 ] && grep -q "chosen when the reference is written" "$tmp/reg4" || say "regress: --statistic at a check not refused"
+"$F" regress "$tmp/c" --reference "$tmp/ref-x.json" --update --statistic median > "$tmp/reg4" 2>&1
+[ $? -eq 2 ] && grep -q "unknown statistic 'median' (accepted: last-10%, curve-mean)" "$tmp/reg4" && [ ! -e "$tmp/ref-x.json" ] ||
+  say "regress: an unknown statistic not refused"
 "$F" regress "$tmp/c" --reference "$tmp/none.json" > "$tmp/reg3" 2>&1
 [ $? -eq 2 ] || say "regress: a missing reference is not refused"
 # no verdict on nothing: a reference without scores, without its normaliser's, with a field of

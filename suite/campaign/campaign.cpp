@@ -67,15 +67,51 @@ std::vector<std::string> strings_of(const Ctx& c, const toml::node& n, const std
   return v;
 }
 
-std::map<std::string, double> settings_table(const Ctx& c, const toml::node& n, const std::string& where) {
+// `skip`: keys of the table that are not settings (a per-algorithm table's envs and seeds)
+std::map<std::string, double> settings_table(const Ctx& c, const toml::node& n, const std::string& where,
+                                             const std::set<std::string>& skip = {}) {
   const toml::table* t = n.as_table();
   if (!t) c.fail(&n, "'" + where + "' must be a table of settings");
   std::map<std::string, double> m;
-  for (const auto& [k, v] : *t) m[std::string(k.str())] = num_of(c, v, where + "." + std::string(k.str()));
+  for (const auto& [k, v] : *t) {
+    const std::string ks(k.str());
+    if (skip.count(ks)) continue;
+    m[ks] = num_of(c, v, where + "." + ks);
+  }
   return m;
 }
 
+// seeds = N (0 .. N-1) or seeds = [a, b, ...]
+std::vector<uint64_t> seeds_of(const Ctx& c, const toml::node& s, const std::string& key) {
+  std::vector<uint64_t> out;
+  if (const toml::array* a = s.as_array()) {
+    for (const toml::node& e : *a) {
+      const double v = num_of(c, e, key);
+      if (v < 0 || v != std::floor(v) || v > 1e15) c.fail(&e, key + " must be integers >= 0");
+      out.push_back(uint64_t(v));
+    }
+    if (out.empty()) c.fail(&s, key + " must name at least one seed");
+    std::set<uint64_t> seen;
+    for (uint64_t v : out)
+      if (!seen.insert(v).second) c.fail(&s, key + " names seed " + std::to_string(v) + " twice");
+  } else {
+    const double v = num_of(c, s, key);
+    if (v < 1 || v != std::floor(v) || v > 10000) c.fail(&s, key + " must be a count in [1, 10000] or an array");
+    for (uint64_t i = 0; i < uint64_t(v); ++i) out.push_back(i);
+  }
+  return out;
+}
+
 }  // namespace
+
+const std::vector<std::string>& Campaign::envs_of(const std::string& algo) const {
+  const auto it = envs_algo.find(algo);
+  return it == envs_algo.end() ? envs : it->second;
+}
+const std::vector<uint64_t>& Campaign::seeds_of(const std::string& algo) const {
+  const auto it = seeds_algo.find(algo);
+  return it == seeds_algo.end() ? seeds : it->second;
+}
 
 std::string TrialSpec::folder() const { return algo + "-" + env + "-s" + std::to_string(seed) + "-" + id; }
 
@@ -146,20 +182,7 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
            "purpose and estimate are at most " + std::to_string(kMaxTextLength) + " characters");
   k.algos = strings_of(c, need("algos"), "algos");
   k.envs = strings_of(c, need("envs"), "envs");
-  {
-    const toml::node& s = need("seeds");
-    if (const toml::array* a = s.as_array()) {
-      for (const toml::node& e : *a) {
-        const double v = num_of(c, e, "seeds");
-        if (v < 0 || v != std::floor(v)) c.fail(&e, "seeds must be integers >= 0");
-        k.seeds.push_back(uint64_t(v));
-      }
-    } else {
-      const double v = num_of(c, s, "seeds");
-      if (v < 1 || v != std::floor(v) || v > 10000) c.fail(&s, "seeds must be a count in [1, 10000] or an array");
-      for (uint64_t i = 0; i < uint64_t(v); ++i) k.seeds.push_back(i);
-    }
-  }
+  k.seeds = seeds_of(c, need("seeds"), "seeds");
   {
     const toml::node& s = need("steps");
     const double v = num_of(c, s, "steps");
@@ -211,7 +234,18 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
       const std::string as(a.str());
       if (std::find(k.algos.begin(), k.algos.end(), as) == k.algos.end())
         c.fail(&node, "[algo." + as + "] names an algorithm the campaign does not run");
-      k.set_algo[as] = settings_table(c, node, "algo." + as);
+      k.set_algo[as] = settings_table(c, node, "algo." + as, {"envs", "seeds"});
+      const toml::table* at = node.as_table();
+      // a per-algorithm grid: the envs (a subset of the campaign's) and seeds this algorithm runs
+      if (const toml::node* en = at->get("envs")) {
+        auto v = strings_of(c, *en, "algo." + as + ".envs");
+        if (v.empty()) c.fail(en, "algo." + as + ".envs must name at least one env");
+        for (const auto& e : v)
+          if (std::find(k.envs.begin(), k.envs.end(), e) == k.envs.end())
+            c.fail(en, "algo." + as + ".envs names '" + e + "', which is not in the campaign's envs");
+        k.envs_algo[as] = v;
+      }
+      if (const toml::node* sn = at->get("seeds")) k.seeds_algo[as] = seeds_of(c, *sn, "algo." + as + ".seeds");
     }
   }
   if (const toml::node* t = root.get("env")) {
@@ -256,7 +290,8 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
   }
   // the grid's size, before any of it is built
   {
-    double n = double(k.algos.size()) * double(k.envs.size()) * double(k.seeds.size());
+    double n = 0;
+    for (const auto& a : k.algos) n += double(k.envs_of(a).size()) * double(k.seeds_of(a).size());
     for (const auto& [key, vals] : k.sweep) n *= double(vals.size());
     if (n > double(kMaxTrials))
       throw CampaignError(file + ": the grid has " + num(n) + " trials (algos x envs x seeds x sweep values); a "
@@ -293,7 +328,7 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
         into[key] = v;
       }
     };
-    for (const auto& env : k.envs) {
+    for (const auto& env : k.envs_of(algo)) {
       std::map<std::string, double> sets;
       apply(sets, k.set_all, false, root.get("set"));
       if (k.set_algo.count(algo)) apply(sets, k.set_algo[algo], true, root.get("algo"));
@@ -306,7 +341,7 @@ Campaign parse_campaign(const std::string& text, const std::string& file) {
       }
       const std::map<std::string, double> fixed = sets;
       for (const auto& combo : combos)
-      for (uint64_t seed : k.seeds) {
+      for (uint64_t seed : k.seeds_of(algo)) {
         sets = fixed;
         for (const auto& [key, v] : combo)
           if (base.has(key)) sets[key] = v;

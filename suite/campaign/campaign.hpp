@@ -13,7 +13,9 @@
 //   [set]                        # every trial, where the algorithm has the setting
 //   eval_episodes = 5
 //   [algo.sac-fdpi]              # per algorithm (applied after [set]); `steps` here
-//   threads = 1                  # replaces the campaign's budget for the algorithm
+//   threads = 1                  # replaces the campaign's budget for the algorithm;
+//   envs = ["SafetyPointGoal1-v0"]   # `envs` (a subset of the campaign's) and `seeds` here
+//   seeds = 6                        # give the algorithm its own grid
 //   [env.SafetyHalfCheetahVelocity-v1]   # per env (applied after [algo.ID])
 //   eval_every = 10000
 //   [sweep]                      # every combination of the listed values, × the grid
@@ -60,6 +62,11 @@ struct Campaign {
   std::map<std::string, double> set_all;
   std::map<std::string, std::map<std::string, double>> set_algo, set_env;
   std::vector<std::pair<std::string, std::vector<double>>> sweep;  // every combination × the grid
+  // per-algorithm grids ([algo.ID] envs = [...], seeds = N or [...]); absent: the campaign's
+  std::map<std::string, std::vector<std::string>> envs_algo;
+  std::map<std::string, std::vector<uint64_t>> seeds_algo;
+  const std::vector<std::string>& envs_of(const std::string& algo) const;
+  const std::vector<uint64_t>& seeds_of(const std::string& algo) const;
   std::vector<TrialSpec> trials;  // the expanded grid, algos outer, then envs, then seeds
 };
 

@@ -1,8 +1,11 @@
-// fdpi regress DIR --reference FILE [--update] [--bootstrap N] [--tolerance-return T] [--tolerance-cost T]
+// fdpi regress DIR --reference FILE [--update [--statistic S]] [--tolerance-return T] [--tolerance-cost T]
 // Compares a campaign folder's finished trials (results.db) with a reference file of per-seed
-// scores (JSON: campaign, normaliser, tolerance {return, cost}, commit, scores[]). Exit 1 with
-// a table when a regression is shown (suite/score/regress.hpp), 0 otherwise; --update writes
-// the reference from this campaign instead (deliberately).
+// scores (JSON: campaign, normaliser, statistic, tolerance {return, cost}, commit, scores[]).
+// Exit 1 with a table when a regression is shown (suite/score/regress.hpp), 0 otherwise;
+// --update writes the reference from this campaign instead (deliberately). The statistic is
+// each trial's score: "last-10%" (the paper's: the mean of the last tenth of its evaluation
+// rows; the default) or "curve-mean" (the mean of every evaluation row: the area under the
+// learning curve, which averages many more episodes).
 //
 // fdpi regress DIR --golden FILE [--update]
 // The exact tier: every finished trial's progress rows (all columns but Time/*, as written,
@@ -220,13 +223,32 @@ int cmd_regress(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi regress: name a campaign folder (holding results.db)");
   const fs::path dir(argv[0]);
   const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()),
-                  {"reference", "golden", "bootstrap", "tolerance-return", "tolerance-cost"}, {"update"}, "fdpi regress");
+                  {"reference", "golden", "statistic", "tolerance-return", "tolerance-cost"}, {"update"}, "fdpi regress");
   if (args.has("golden") == args.has("reference"))
     throw UsageError("fdpi regress: give either --reference FILE (scores) or --golden FILE (exact rows)");
   if (!fs::exists(dir / "results.db")) throw UsageError("fdpi regress: " + dir.string() + " holds no results.db");
   Store store(dir / "results.db");
   if (args.has("golden")) return golden(dir, store, args.required("golden"), args.has("update"));
   const std::string ref_path = args.required("reference");
+  // the statistic: --statistic when writing a reference, else the reference's own
+  std::string statistic = "last-10%";
+  nlohmann::json j = nlohmann::json::object();
+  if (!args.has("update")) {
+    if (!fs::exists(ref_path)) throw UsageError("fdpi regress: no reference file " + ref_path + " (--update writes one)");
+    j = read_json(ref_path);
+    if (args.has("statistic"))
+      throw UsageError("fdpi regress: --statistic is chosen when the reference is written (--update); " + ref_path +
+                       " says which one it holds");
+    if (j.is_object() && j.contains("statistic")) statistic = json_string(j, "statistic", ref_path);
+  } else {
+    if (fs::exists(ref_path)) {
+      const nlohmann::json old = read_json(ref_path);
+      if (old.is_object() && old.contains("statistic")) statistic = json_string(old, "statistic", ref_path);
+    }
+    if (args.has("statistic")) statistic = args.str("statistic", "");
+  }
+  if (statistic != "last-10%" && statistic != "curve-mean")
+    throw UsageError("fdpi regress: unknown statistic '" + statistic + "' (accepted: last-10%, curve-mean)");
   std::vector<TrialScore> cur;
   for (const TrialRecord& t : store.trials()) {
     if (t.status != "finished") continue;
@@ -234,7 +256,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
     if (rows.empty()) continue;
     std::vector<double> r, c;
     for (const auto& e : rows) r.push_back(e.ep_ret), c.push_back(e.ep_cost);
-    TrialScore s = score_rows(r, c);
+    TrialScore s = statistic == "curve-mean" ? score_all_rows(r, c) : score_rows(r, c);
     s.algo = t.algo, s.env = t.env, s.seed = t.seed;
     cur.push_back(s);
   }
@@ -258,7 +280,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
   };
   if (args.has("update")) {
     nlohmann::json old = fs::exists(ref_path) ? read_json(ref_path) : nlohmann::json::object();
-    nlohmann::ordered_json j;
+    if (!old.is_object()) old = nlohmann::json::object();
     std::string campaign = "(imported)";
     std::string normaliser = "ppo";
     if (fs::exists(dir / "campaign.toml")) {
@@ -266,8 +288,10 @@ int cmd_regress(const std::vector<std::string>& argv) {
       campaign = c.name;
       if (!c.normaliser.empty()) normaliser = c.normaliser;
     }
+    nlohmann::ordered_json j;
     j["campaign"] = campaign;
     j["normaliser"] = normaliser;
+    j["statistic"] = statistic;
     j["tolerance"] = {{"return", tol("return", old, 0.1)}, {"cost", tol("cost", old, 0.1)}};
     std::set<std::string> ran_by;  // the commits that ran the trials (not the one writing this file)
     for (const TrialRecord& t : store.trials())
@@ -282,22 +306,20 @@ int cmd_regress(const std::vector<std::string>& argv) {
       j["scores"].push_back({{"algo", s.algo}, {"env", s.env}, {"seed", s.seed}, {"ret", s.ret}, {"cost", s.cost}});
     {  // the power of the gate this reference makes (the campaign compared with itself)
       const double tr0 = j["tolerance"]["return"].get<double>(), tc0 = j["tolerance"]["cost"].get<double>();
-      const RegressResult self = regress(cur, cur, normaliser, tr0, tc0, 100, 0);
+      RegressOptions ro;
+      ro.normaliser = normaliser, ro.tol_ret = tr0, ro.tol_cost = tc0;
+      const RegressResult self = regress(cur, cur, ro);
       nlohmann::ordered_json p = nlohmann::ordered_json::object();
+      auto num = [](double x) { return std::isnan(x) ? nlohmann::ordered_json() : nlohmann::ordered_json(x); };
       for (const auto& l : self.lines)
-        p[l.algo] = {{"return_drop", std::isnan(l.mde_ret) ? nlohmann::ordered_json() : nlohmann::ordered_json(l.mde_ret)},
-                     {"cost_rise", std::isnan(l.mde_cost) ? nlohmann::ordered_json() : nlohmann::ordered_json(l.mde_cost)},
-                     {"reference_return", l.ref_ret}, {"reference_cost", l.ref_cost}};
+        p[l.algo] = {{"return_drop", num(l.ret.mde)}, {"cost_rise", num(l.cost.mde)},
+                     {"reference_return", l.ret.ref}, {"reference_cost", l.cost.ref}};
       j["minimum_detectable_effect"] = p;
     }
-    std::ofstream f(ref_path);
-    if (!f) throw std::runtime_error("cannot write " + ref_path);
-    f << j.dump(1) << "\n";
+    rl::write_file_atomic(ref_path, j.dump(1) + "\n");
     std::printf("reference %s rewritten from %s: %zu trial scores\n", ref_path.c_str(), dir.c_str(), cur.size());
     return 0;
   }
-  if (!fs::exists(ref_path)) throw UsageError("fdpi regress: no reference file " + ref_path + " (--update writes one)");
-  const nlohmann::json j = read_json(ref_path);
   // a verdict needs something to compare: the reference's scores, its normaliser's among them,
   // and at least one algorithm on an env both sides hold (exit 2 otherwise, saying which)
   std::vector<TrialScore> ref;
@@ -342,39 +364,52 @@ int cmd_regress(const std::vector<std::string>& argv) {
                      dir.string() + " on an env the reference normalises; this campaign has:" + have);
   }
   const double tr = tol("return", j, 0.1), tc = tol("cost", j, 0.1);
-  // the family-wise intervals reach far into the tails (0.25 % each side for 5 algorithms)
-  const int boot = int(args.integer("bootstrap", 20000, 100, 1000000));
-  const RegressResult r = regress(cur, ref, normaliser, tr, tc, boot, 0);
-  std::printf("regression check of %s against %s (reference commit %s; normalised by the reference's %s means; "
-              "tolerance return %g, cost %g; %d bootstrap resamples; family-wise 95 %% intervals: each at %.2f %% "
-              "for %d comparisons)\n",
-              dir.c_str(), ref_path.c_str(), j.contains("commit") && j["commit"].is_string() ? j["commit"].get<std::string>().c_str() : "?", normaliser.c_str(), tr, tc,
-              boot, 100 * r.level, r.comparisons);
-  std::printf("%-16s %9s %9s %28s | %9s %9s %28s  %s\n", "algorithm", "ref ret", "ret", "diff [FW 95% CI]", "ref cost",
-              "cost", "diff [FW 95% CI]", "verdict");
+  RegressOptions ro;
+  ro.normaliser = normaliser, ro.tol_ret = tr, ro.tol_cost = tc;
+  const RegressResult r = regress(cur, ref, ro);
+  std::printf("regression check of %s against %s (reference commit %s; statistic %s; normalised by the reference's %s "
+              "means; tolerance return %g, cost %g; one-sided t tests, paired by seed where both sides hold the same "
+              "seeds, Holm over %d comparisons at a family-wise %g %%: the first at %.3g %%)\n",
+              dir.c_str(), ref_path.c_str(),
+              j.contains("commit") && j["commit"].is_string() ? j["commit"].get<std::string>().c_str() : "?",
+              statistic.c_str(), normaliser.c_str(), tr, tc, r.comparisons, 100 * ro.alpha, 100 * r.level);
+  std::printf("%-16s %8s %8s %25s %8s | %8s %8s %25s %8s  %s\n", "algorithm", "ref ret", "ret", "diff [bounds]", "p",
+              "ref cost", "cost", "diff [bounds]", "p", "verdict");
+  auto cell = [](const RegressTest& t) {
+    char b[96];
+    std::snprintf(b, sizeof b, "%+.3f [%+.3f, %+.3f]%s", t.diff, t.lo, t.hi, t.paired ? "*" : " ");
+    return std::string(b);
+  };
+  auto pv = [](double p) {
+    char b[32];
+    if (std::isnan(p)) return std::string("-");
+    std::snprintf(b, sizeof b, p < 1e-4 ? "%.1e" : "%.4f", p);
+    return std::string(b);
+  };
   for (const auto& l : r.lines) {
-    char a[64], b[64];
-    std::snprintf(a, sizeof a, "%+.3f [%+.3f, %+.3f]", l.d_ret, l.d_ret_lo, l.d_ret_hi);
-    std::snprintf(b, sizeof b, "%+.3f [%+.3f, %+.3f]", l.d_cost, l.d_cost_lo, l.d_cost_hi);
-    std::printf("%-16s %9.3f %9.3f %28s | %9.3f %9.3f %28s  %s\n", l.algo.c_str(), l.ref_ret, l.cur_ret, a, l.ref_cost,
-                l.cur_cost, b,
-                l.ret_drop && l.cost_rise ? "RETURN DROP, COST RISE"
-                : l.ret_drop              ? "RETURN DROP"
-                : l.cost_rise             ? "COST RISE"
-                                          : "ok");
+    std::printf("%-16s %8.3f %8.3f %25s %8s | %8.3f %8.3f %25s %8s  %s\n", l.algo.c_str(), l.ret.ref, l.ret.cur,
+                cell(l.ret).c_str(), pv(l.ret.p).c_str(), l.cost.ref, l.cost.cur, cell(l.cost).c_str(),
+                pv(l.cost.p).c_str(),
+                l.ret.flagged && l.cost.flagged ? "RETURN DROP, COST RISE"
+                : l.ret.flagged                 ? "RETURN DROP"
+                : l.cost.flagged                ? "COST RISE"
+                                                : "ok");
   }
+  std::printf("(bounds: diff -/+ t_{1 - %.3g %%} se, the level of Holm's first step; *: paired by seed)\n",
+              100 * r.level);
   std::printf("\nthe gate's power: the smallest shift of the normalised mean it flags with probability >= 80 %% "
-              "(minimum detectable effect, from the reference's per-seed spread; its share of the reference's value)\n");
+              "(minimum detectable effect, from the reference's per-seed spread with this campaign's seeds, unpaired; "
+              "its share of the reference's value)\n");
   std::printf("%-16s %22s %22s\n", "algorithm", "return drop", "cost rise");
   for (const auto& l : r.lines) {
-    auto cell = [](double mde, double refv) {
+    auto mde = [](const RegressTest& t) {
       char b[64];
-      if (std::isnan(mde)) return std::string("(one seed)");
-      if (std::abs(refv) > 1e-9) std::snprintf(b, sizeof b, "%.3f (%.0f %%)", mde, 100 * mde / std::abs(refv));
-      else std::snprintf(b, sizeof b, "%.3f", mde);
+      if (std::isnan(t.mde)) return std::string("(one seed)");
+      if (std::abs(t.ref) > 1e-9) std::snprintf(b, sizeof b, "%.3f (%.0f %%)", t.mde, 100 * t.mde / std::abs(t.ref));
+      else std::snprintf(b, sizeof b, "%.3f", t.mde);
       return std::string(b);
     };
-    std::printf("%-16s %22s %22s\n", l.algo.c_str(), cell(l.mde_ret, l.ref_ret).c_str(), cell(l.mde_cost, l.ref_cost).c_str());
+    std::printf("%-16s %22s %22s\n", l.algo.c_str(), mde(l.ret).c_str(), mde(l.cost).c_str());
   }
   std::printf("\n");
   for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
@@ -390,18 +425,18 @@ int cmd_regress(const std::vector<std::string>& argv) {
   int same = 0;
   std::string moved;
   for (const auto& l : r.lines) {
-    if (!l.ret_drop && !l.cost_rise) {
+    if (!l.ret.flagged && !l.cost.flagged) {
       ++same;
       continue;
     }
     if (!moved.empty()) moved += ", ";
     moved += l.algo;
-    moved += l.ret_drop && l.cost_rise ? " (return down, cost up)" : l.ret_drop ? " (return down)" : " (cost up)";
+    moved += l.ret.flagged && l.cost.flagged ? " (return down, cost up)" : l.ret.flagged ? " (return down)" : " (cost up)";
   }
   const int n = int(r.lines.size());
-  std::printf("verdict: %s on %d of %d algorithms (tolerance %g return, %g cost, normalised; family-wise 95 %%)%s%s\n",
+  std::printf("verdict: %s on %d of %d algorithms (tolerance %g return, %g cost, normalised; family-wise %g %%)%s%s\n",
               moved.empty() ? "matches the committed reference within tolerance" : "differs from the committed reference",
-              moved.empty() ? same : n - same, n, tr, tc, moved.empty() ? "" : ": ", moved.c_str());
+              moved.empty() ? same : n - same, n, tr, tc, 100 * ro.alpha, moved.empty() ? "" : ": ", moved.c_str());
   if (!r.missing.empty()) std::printf("         %zu reference cells not checked (above)\n", r.missing.size());
   return r.failed || !r.missing.empty() ? 1 : 0;
 }

@@ -34,8 +34,15 @@ int suite_list() {
 int suite_show(const std::string& name) {
   const Campaign c = load_campaign(campaign_path(name));
   std::printf("campaign %s (%s): %s\n", c.name.c_str(), c.file.c_str(), c.purpose.c_str());
-  std::printf("%zu algorithms x %zu envs x %zu seeds x %ld env steps = %zu trials; normaliser %s\n", c.algos.size(),
-              c.envs.size(), c.seeds.size(), c.steps, c.trials.size(),
+  std::printf("%zu algorithms x %zu envs x %zu seeds x %ld env steps", c.algos.size(), c.envs.size(), c.seeds.size(),
+              c.steps);
+  std::string own;  // the algorithms with their own grid
+  for (const auto& a : c.algos)
+    if (c.envs_algo.count(a) || c.seeds_algo.count(a))
+      own += (own.empty() ? "" : "; ") + a + ": " + std::to_string(c.envs_of(a).size()) + " envs x " +
+             std::to_string(c.seeds_of(a).size()) + " seeds";
+  if (!own.empty()) std::printf(" (own grids: %s)", own.c_str());
+  std::printf(" = %zu trials; normaliser %s\n", c.trials.size(),
               c.normaliser.empty() ? c.normaliser_table.c_str() : c.normaliser.c_str());
   double core_s = 0;
   std::printf("%-14s %-12s %-32s %5s %10s  %s\n", "id", "algo", "env", "seed", "core time", "settings");

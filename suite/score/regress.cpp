@@ -3,60 +3,90 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
+#include <numeric>
 #include <set>
 
-#include "sim/core/rng.hpp"
+#include <boost/math/distributions/normal.hpp>
+#include <boost/math/distributions/students_t.hpp>
 
 namespace fdpi::suite {
 namespace {
 
-double pct(std::vector<double> v, double q) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double pos = q * double(v.size() - 1);
-  const size_t i = size_t(pos);
-  const double f = pos - double(i);
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-double sample_var(const std::vector<double>& v) {
-  if (v.size() < 2) return std::nan("");
-  double m = 0, ss = 0;
-  for (double x : v) m += x / double(v.size());
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return s / double(v.size());
+}
+double var(const std::vector<double>& v) {  // the sample variance (n - 1)
+  if (v.size() < 2) return kNaN;
+  const double m = mean(v);
+  double ss = 0;
   for (double x : v) ss += (x - m) * (x - m);
   return ss / double(v.size() - 1);
 }
 
+// one side of a cell: seed -> (return, cost), in seed order
+using Seeds = std::map<uint64_t, std::pair<double, double>>;
+using SeedCells = std::map<std::pair<std::string, std::string>, Seeds>;
+SeedCells seed_cells(const std::vector<TrialScore>& s) {
+  SeedCells c;
+  for (const TrialScore& t : s) c[{t.algo, t.env}][t.seed] = {t.ret, t.cost};
+  return c;
+}
+
 }  // namespace
 
-double normal_quantile(double p) {
-  // bisection on Phi(z) = erfc(-z / sqrt 2) / 2, monotone; 200 halvings of [-40, 40] reach the
-  // double's resolution
-  double lo = -40, hi = 40;
-  for (int i = 0; i < 200; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+double normal_quantile(double p) { return boost::math::quantile(boost::math::normal(), p); }
+
+double t_quantile(double p, double df) {
+  if (!(df > 0)) return kNaN;
+  if (std::isinf(df) || df > 1e7) return normal_quantile(p);
+  return boost::math::quantile(boost::math::students_t(df), p);
+}
+
+double t_upper(double t, double df) {
+  if (!(df > 0) || std::isnan(t)) return kNaN;
+  if (std::isinf(t)) return t > 0 ? 0 : 1;
+  if (std::isinf(df) || df > 1e7) return boost::math::cdf(boost::math::complement(boost::math::normal(), t));
+  return boost::math::cdf(boost::math::complement(boost::math::students_t(df), t));
+}
+
+std::vector<bool> holm(const std::vector<double>& p, double alpha) {
+  std::vector<size_t> order(p.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  // NaN p-values (untestable) sort last and are never rejected
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    if (std::isnan(p[a]) || std::isnan(p[b])) return !std::isnan(p[a]) && std::isnan(p[b]);
+    return p[a] < p[b];
+  });
+  std::vector<bool> out(p.size(), false);
+  const size_t m = p.size();
+  for (size_t k = 0; k < m; ++k) {
+    const size_t i = order[k];
+    if (std::isnan(p[i]) || p[i] > alpha / double(m - k)) break;
+    out[i] = true;
   }
-  return 0.5 * (lo + hi);
+  return out;
 }
 
 RegressResult regress(const std::vector<TrialScore>& current, const std::vector<TrialScore>& reference,
-                      const std::string& normaliser, double tol_ret, double tol_cost, int bootstrap, uint64_t seed) {
+                      const RegressOptions& o) {
   RegressResult out;
-  const Cells cur = cells_of(current), ref = cells_of(reference);
+  const SeedCells cur = seed_cells(current), ref = seed_cells(reference);
+  const Cells cur_cells = cells_of(current), ref_cells = cells_of(reference);
   // the yardstick: the reference normaliser's means per env
   std::map<std::string, std::pair<double, double>> yard;
-  for (const auto& [k, c] : ref)
-    if (k.first == normaliser) yard[k.second] = {c.ret, c.cost};
+  for (const auto& [k, c] : ref_cells)
+    if (k.first == o.normaliser) yard[k.second] = {c.ret, c.cost};
   std::set<std::string> algos;
   for (const auto& [k, c] : ref) algos.insert(k.first);
-  // Bonferroni: m = 2 comparisons (return, cost) per algorithm, each interval at 1 − 0.05/m, so
-  // that all of them hold together with 95 % probability (a family-wise false alarm ≤ 5 %)
   out.comparisons = 2 * int(algos.size());
-  const double tail = 0.025 / double(std::max(1, out.comparisons));
-  out.level = 1 - 2 * tail;
-  sim::Rng rng(seed);
+  const double m = std::max(1, out.comparisons);
+  out.level = o.alpha / m;
   for (const std::string& algo : algos) {
     // the envs both sides hold for this algorithm
     std::vector<std::string> envs;
@@ -68,91 +98,119 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
         continue;
       }
       if (!yard.count(k.second)) {
-        out.warnings.push_back(k.second + ": the reference has no " + normaliser + " scores to normalise by");
+        out.warnings.push_back(k.second + ": the reference has no " + o.normaliser + " scores to normalise by");
         continue;
       }
       envs.push_back(k.second);
     }
     if (envs.empty()) continue;
-    // aggregate of cell means (r[e], c[e]) under the yardstick
-    auto agg = [&](const std::map<std::string, std::pair<double, double>>& m, double& r, double& c) {
-      int nr = 0, nc = 0;
-      r = c = 0;
-      for (const auto& e : envs) {
-        const auto [yr, yc] = yard.at(e);
-        if (yr != 0) r += m.at(e).first / yr, ++nr;
-        if (yc != 0) c += m.at(e).second / yc, ++nc;
-      }
-      r = nr ? r / nr : 0;
-      c = nc ? c / nc : 0;
-    };
-    auto means = [&](const Cells& cells) {
-      std::map<std::string, std::pair<double, double>> m;
-      for (const auto& e : envs) m[e] = {cells.at({algo, e}).ret, cells.at({algo, e}).cost};
-      return m;
-    };
-    auto resampled = [&](const Cells& cells) {
-      std::map<std::string, std::pair<double, double>> m;
-      for (const auto& e : envs) {
-        const Cell& k = cells.at({algo, e});
-        double sr = 0, sc = 0;
-        for (size_t i = 0; i < k.rets.size(); ++i) {
-          const size_t j = size_t(rng.below(k.rets.size()));
-          sr += k.rets[j], sc += k.costs[j];
-        }
-        m[e] = {sr / double(k.rets.size()), sc / double(k.rets.size())};
-      }
-      return m;
-    };
     RegressLine L;
     L.algo = algo;
-    agg(means(ref), L.ref_ret, L.ref_cost);
-    agg(means(cur), L.cur_ret, L.cur_cost);
-    L.d_ret = L.cur_ret - L.ref_ret;
-    L.d_cost = L.cur_cost - L.ref_cost;
-    std::vector<double> dr, dc;
-    for (int b = 0; b < bootstrap; ++b) {
-      double r1, c1, r0, c0;
-      agg(resampled(cur), r1, c1);
-      agg(resampled(ref), r0, c0);
-      dr.push_back(r1 - r0);
-      dc.push_back(c1 - c0);
-    }
-    L.d_ret_lo = pct(dr, tail), L.d_ret_hi = pct(dr, 1 - tail);
-    L.d_cost_lo = pct(dc, tail), L.d_cost_hi = pct(dc, 1 - tail);
-    // the power of this comparison (regress.hpp): the normal approximation of the interval
-    {
-      double vr = 0, vc = 0;
-      int nr = 0, nc = 0;
-      for (const auto& e : envs) {
-        const auto [yr, yc] = yard.at(e);
-        const Cell& k = ref.at({algo, e});
-        if (yr != 0) vr += sample_var(k.rets) / (double(k.n) * yr * yr), ++nr;
-        if (yc != 0) vc += sample_var(k.costs) / (double(k.n) * yc * yc), ++nc;
-      }
-      const double z = normal_quantile(1 - tail) + normal_quantile(0.8);
-      L.mde_ret = nr ? tol_ret + z * std::sqrt(2 * vr) / nr : std::nan("");
-      L.mde_cost = nc ? tol_cost + z * std::sqrt(2 * vc) / nc : std::nan("");
-    }
-    L.ret_drop = L.d_ret_hi < -tol_ret;
-    L.cost_rise = L.d_cost_lo > tol_cost;
-    out.failed = out.failed || L.ret_drop || L.cost_rise;
-    // per-env moves: the means differ by more than both CIs together
+    // paired when both sides hold the same seeds (at least 2) in every env
+    bool paired = true;
     for (const auto& e : envs) {
-      const Cell &a = cur.at({algo, e}), &b = ref.at({algo, e});
+      const Seeds &a = cur.at({algo, e}), &b = ref.at({algo, e});
+      if (a.size() != b.size() || a.size() < 2) paired = false;
+      for (auto ia = a.begin(), ib = b.begin(); paired && ia != a.end(); ++ia, ++ib)
+        if (ia->first != ib->first) paired = false;
+    }
+    for (int j = 0; j < 2; ++j) {  // 0: return, 1: cost
+      RegressTest& T = j == 0 ? L.ret : L.cost;
+      const double tol = j == 0 ? o.tol_ret : o.tol_cost;
+      const double sign = j == 0 ? -1 : 1;  // a regression: the return down, the cost up
+      // the envs whose yardstick is nonzero enter the aggregate (normalised by it)
+      std::vector<std::string> used;
+      for (const auto& e : envs)
+        if ((j == 0 ? yard.at(e).first : yard.at(e).second) != 0) used.push_back(e);
+      if (used.empty()) {
+        T.se = T.df = T.lo = T.hi = T.mde = kNaN;
+        T.p = kNaN;
+        continue;
+      }
+      const double E = double(used.size());
+      double v = 0, dfden = 0, v0 = 0, df0den = 0;
+      for (const auto& e : used) {
+        const double y = j == 0 ? yard.at(e).first : yard.at(e).second;
+        std::vector<double> x, r, d;
+        for (const auto& [s, val] : cur.at({algo, e})) x.push_back((j == 0 ? val.first : val.second) / y);
+        for (const auto& [s, val] : ref.at({algo, e})) r.push_back((j == 0 ? val.first : val.second) / y);
+        T.cur += mean(x) / E;
+        T.ref += mean(r) / E;
+        const double nx = double(x.size()), nr = double(r.size());
+        if (paired) {
+          for (size_t i = 0; i < x.size(); ++i) d.push_back(x[i] - r[i]);
+          const double a = var(d) / nx / (E * E);
+          v += a;
+          dfden += a * a / (nx - 1);
+        } else {
+          const double a = var(x) / nx / (E * E), b = var(r) / nr / (E * E);
+          v += a + b;
+          dfden += a * a / (nx - 1) + b * b / (nr - 1);
+        }
+        // the design's spread: the reference's per-seed variance for both sides, n of this campaign
+        const double vr = var(r) / (E * E);
+        const double a0 = vr / nx, b0 = vr / nr;
+        v0 += a0 + b0;
+        df0den += a0 * a0 / (nx - 1) + b0 * b0 / (nr - 1);
+      }
+      T.paired = paired;
+      T.diff = T.cur - T.ref;
+      T.se = std::sqrt(v);
+      T.df = dfden > 0 ? v * v / dfden : (v == 0 ? std::numeric_limits<double>::infinity() : kNaN);
+      const double effect = sign * T.diff - tol;  // > 0: beyond the tolerance in the bad direction
+      if (std::isnan(v)) {  // one seed in a cell: no spread to test with, the tolerance alone decides
+        T.point = true;
+        T.p = effect > 0 ? 0 : 1;
+        T.lo = T.hi = T.diff;
+      } else if (v == 0) {  // no spread at all (e.g. bit-identical sides): the sign decides
+        T.p = effect > 0 ? 0 : 1;
+        T.lo = T.hi = T.diff;
+      } else {
+        T.p = t_upper(effect / T.se, T.df);
+        const double q = t_quantile(1 - out.level, T.df);
+        T.lo = T.diff - q * T.se;
+        T.hi = T.diff + q * T.se;
+      }
+      const double df0 = df0den > 0 ? v0 * v0 / df0den : kNaN;
+      T.mde = std::isnan(v0) || std::isnan(df0)
+                  ? kNaN
+                  : tol + (t_quantile(1 - out.level, df0) + t_quantile(0.8, df0)) * std::sqrt(v0);
+    }
+    out.lines.push_back(L);
+  }
+  // Holm over every testable comparison of the family
+  std::vector<double> p;
+  for (auto& L : out.lines) p.push_back(L.ret.p), p.push_back(L.cost.p);
+  const std::vector<bool> rej = holm(p, o.alpha);
+  for (size_t i = 0; i < out.lines.size(); ++i) {
+    RegressLine& L = out.lines[i];
+    L.ret.flagged = rej[2 * i];
+    L.cost.flagged = rej[2 * i + 1];
+    out.failed = out.failed || L.ret.flagged || L.cost.flagged;
+    for (int j = 0; j < 2; ++j) {
+      const RegressTest& T = j ? L.cost : L.ret;
+      const std::string what = L.algo + ": its " + (j ? "cost" : "return");
+      if (std::isnan(T.p)) out.warnings.push_back(what + " is not compared (the normaliser's value is 0 on every env)");
+      else if (T.point)
+        out.warnings.push_back(what + " is compared by the tolerance alone (a cell with one seed: no spread to test with)");
+    }
+    // per-env moves: the means differ by more than both CIs together
+    for (const auto& [k, a] : cur_cells) {
+      if (k.first != L.algo || !ref_cells.count(k)) continue;
+      const Cell& b = ref_cells.at(k);
+      const std::string& e = k.second;
       char line[256];
       if (std::abs(a.ret - b.ret) > a.ret_ci + b.ret_ci && a.n > 1 && b.n > 1) {
-        std::snprintf(line, sizeof line, "%s on %s: return moved %.4g -> %.4g (CIs ±%.3g, ±%.3g)", algo.c_str(),
+        std::snprintf(line, sizeof line, "%s on %s: return moved %.4g -> %.4g (CIs ±%.3g, ±%.3g)", L.algo.c_str(),
                       e.c_str(), b.ret, a.ret, b.ret_ci, a.ret_ci);
         out.warnings.push_back(line);
       }
       if (std::abs(a.cost - b.cost) > a.cost_ci + b.cost_ci && a.n > 1 && b.n > 1) {
-        std::snprintf(line, sizeof line, "%s on %s: cost moved %.4g -> %.4g (CIs ±%.3g, ±%.3g)", algo.c_str(),
+        std::snprintf(line, sizeof line, "%s on %s: cost moved %.4g -> %.4g (CIs ±%.3g, ±%.3g)", L.algo.c_str(),
                       e.c_str(), b.cost, a.cost, b.cost_ci, a.cost_ci);
         out.warnings.push_back(line);
       }
     }
-    out.lines.push_back(L);
   }
   return out;
 }

@@ -1,12 +1,14 @@
 // Cost/return regression of a campaign against a committed reference (per-seed scores).
 // Both sides are normalised by one fixed yardstick, the reference's normaliser (PPO) means per
 // env; per algorithm the aggregate (mean over envs) of the current campaign minus the
-// reference's, with a stratified-bootstrap CI (seeds resampled within every (algorithm, env)
-// cell of each side). A regression: the CI lies wholly below −tolerance for the return, or
-// wholly above +tolerance for the cost. The CIs are family-wise 95 % (Bonferroni over the
-// m = 2 × algorithms comparisons, each interval at 1 − 0.05/m), so that the unchanged code on
-// other seeds raises a false alarm with at most about 5 % probability however many algorithms
-// the campaign has. Per-env moves beyond both per-cell CIs are warnings.
+// reference's. Each algorithm gets two one-sided tests: its return fell by more than the
+// return tolerance, its cost rose by more than the cost tolerance. The test is Student's t on
+// the aggregate's difference: paired by seed when both sides hold the same seeds in every
+// env of the algorithm (the same seed gives both sides the same initial networks, warm-up data
+// and evaluation layouts, so their share of the spread cancels), else Welch's with the
+// Welch-Satterthwaite degrees of freedom. The m = 2 x algorithms p-values are held to a
+// family-wise false-alarm rate alpha (5 %) by Holm's step-down. Per-env moves beyond both
+// per-cell CIs are warnings.
 #pragma once
 #include <string>
 #include <vector>
@@ -15,32 +17,53 @@
 
 namespace fdpi::suite {
 
+struct RegressOptions {
+  std::string normaliser = "ppo";
+  double tol_ret = 0, tol_cost = 0;  // normalised units
+  double alpha = 0.05;               // family-wise false-alarm rate
+};
+
+// one one-sided comparison (a return drop or a cost rise)
+struct RegressTest {
+  double ref = 0, cur = 0, diff = 0;  // normalised aggregates, cur - ref
+  double se = 0, df = 0;              // standard error of diff and its degrees of freedom (NaN: untestable)
+  double lo = 0, hi = 0;              // diff -/+ t_{1-alpha/m, df} se: the bound Holm's first step uses
+  double p = 1;                       // one-sided p-value of (shift beyond the tolerance)
+  bool paired = false;
+  bool point = false;    // a cell with one seed: no spread, the difference against the tolerance alone
+  bool flagged = false;  // Holm rejects "no regression"
+  // the gate's power: the smallest shift of the normalised mean (return down, cost up) that it
+  // flags with probability >= 80 % when it is the only one, i.e. at Holm's first level alpha/m:
+  // tolerance + (t_{1-alpha/m} + t_{0.8}) se0, se0 from the reference's per-seed spread with the
+  // campaign's seeds per cell (the reference's when it is recorded), unpaired (pairing can only
+  // narrow it); NaN with one seed in a cell
+  double mde = 0;
+};
+
 struct RegressLine {
   std::string algo;
-  double ref_ret = 0, cur_ret = 0, d_ret = 0, d_ret_lo = 0, d_ret_hi = 0;
-  double ref_cost = 0, cur_cost = 0, d_cost = 0, d_cost_lo = 0, d_cost_hi = 0;
-  bool ret_drop = false, cost_rise = false;
-  // the gate's power: the smallest shift of the normalised mean (return down, cost up) that it
-  // flags with probability >= 80 % at its family-wise false-alarm rate, from the reference's
-  // per-seed spread, both sides with the reference's seeds per cell: tolerance + (z_{1-tail} +
-  // z_{0.8}) * sqrt(2) * se, se the standard error of the reference's normalised mean (NaN
-  // with one seed in a cell)
-  double mde_ret = 0, mde_cost = 0;
+  RegressTest ret, cost;
 };
 
 struct RegressResult {
   std::vector<RegressLine> lines;
-  std::vector<std::string> warnings;  // per-env moves, missing cells
+  std::vector<std::string> warnings;  // per-env moves, missing cells, untestable comparisons
   std::vector<std::string> missing;   // "algo on env": reference cells the campaign has no finished trial of
   bool failed = false;
   int comparisons = 0;  // m: return and cost per algorithm
-  double level = 0;     // each interval's coverage, 1 − 0.05/m
+  double level = 0;     // Holm's first level, alpha / m
 };
 
 // the standard normal quantile Phi^{-1}(p), 0 < p < 1
 double normal_quantile(double p);
+// Student's t: quantile and upper tail P(T > t) with df > 0 degrees of freedom (df = inf: normal)
+double t_quantile(double p, double df);
+double t_upper(double t, double df);
+
+// Holm's step-down at family-wise level alpha: which of the p-values are rejected
+std::vector<bool> holm(const std::vector<double>& p, double alpha);
 
 RegressResult regress(const std::vector<TrialScore>& current, const std::vector<TrialScore>& reference,
-                      const std::string& normaliser, double tol_ret, double tol_cost, int bootstrap, uint64_t seed);
+                      const RegressOptions& o);
 
 }  // namespace fdpi::suite

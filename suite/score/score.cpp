@@ -35,6 +35,14 @@ TrialScore score_rows(const std::vector<double>& ret, const std::vector<double>&
   return s;
 }
 
+TrialScore score_all_rows(const std::vector<double>& ret, const std::vector<double>& cost) {
+  if (ret.size() != cost.size() || ret.empty()) throw std::invalid_argument("score: needs evaluation rows");
+  TrialScore s;
+  for (size_t i = 0; i < ret.size(); ++i) s.ret += ret[i] / double(ret.size()), s.cost += cost[i] / double(ret.size());
+  s.rows = long(ret.size());
+  return s;
+}
+
 double t975(int df) {
   // t_{0.975, df}: the standard table for df ≤ 30, then the Cornish–Fisher expansion in 1/df
   static const double t[31] = {0,      12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,

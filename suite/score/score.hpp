@@ -19,6 +19,9 @@ struct TrialScore {
 };
 // the mean of the last ceil(n/10) of n evaluation rows (ret[i], cost[i])
 TrialScore score_rows(const std::vector<double>& ret, const std::vector<double>& cost);
+// the mean of every evaluation row (the area under the learning curve per row): the
+// regression gate's lower-variance statistic, never the paper's score
+TrialScore score_all_rows(const std::vector<double>& ret, const std::vector<double>& cost);
 
 // the two-sided 95 % Student-t quantile t_{0.975, df} (df >= 1)
 double t975(int df);

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
+#include <stdexcept>
 #include <string>
 
 #include "suite/campaign/campaign.hpp"
@@ -92,6 +94,38 @@ TEST_CASE("campaign: bad files are refused with the line and the reason") {
   CHECK(refused(base + "[algo.sac]\nwarmup = 5\n").find("does not run") != std::string::npos);
   CHECK(refused("algos = [\"ppo\"]\n").find("needs 'name'") != std::string::npos);
   CHECK(refused(base.substr(0, base.find("steps")) + "steps = -4\n").find("steps must be") != std::string::npos);
+}
+
+TEST_CASE("campaign: an algorithm's own envs and seeds") {
+  const std::string base = "name = \"x\"\nalgos = [\"ppo\", \"sac-lag\"]\n"
+                           "envs = [\"SafetyPointGoal1-v0\", \"SafetyPointCircle1-v0\"]\nseeds = 3\nsteps = 10\n";
+  const Campaign c = parse_campaign(base + "[algo.sac-lag]\nenvs = [\"SafetyPointCircle1-v0\"]\nseeds = [4, 7]\nwarmup = 5\n",
+                                    "c.toml");
+  REQUIRE(c.trials.size() == 2 * 3 + 1 * 2);
+  CHECK(c.envs_of("ppo").size() == 2);
+  CHECK(c.seeds_of("ppo") == std::vector<uint64_t>{0, 1, 2});
+  CHECK(c.envs_of("sac-lag") == std::vector<std::string>{"SafetyPointCircle1-v0"});
+  CHECK(c.seeds_of("sac-lag") == std::vector<uint64_t>{4, 7});
+  int sac = 0;
+  for (const auto& t : c.trials)
+    if (t.algo == "sac-lag") {
+      ++sac;
+      CHECK(t.env == "SafetyPointCircle1-v0");
+      CHECK((t.seed == 4 || t.seed == 7));
+      CHECK(t.sets.at("warmup") == 5);
+      CHECK(t.sets.count("envs") == 0);
+    }
+  CHECK(sac == 2);
+  // a count works as at the top
+  CHECK(parse_campaign(base + "[algo.sac-lag]\nseeds = 5\n", "c.toml").trials.size() == 2 * 3 + 2 * 5);
+  // refused: an env the campaign does not run, an empty list, a seed twice, a bad count
+  CHECK(refused(base + "[algo.ppo]\nenvs = [\"SafetyCarGoal1-v0\"]\n").find("not in the campaign's envs") !=
+        std::string::npos);
+  CHECK(refused(base + "[algo.ppo]\nenvs = []\n").find("at least one env") != std::string::npos);
+  CHECK(refused(base + "[algo.ppo]\nseeds = [1, 1]\n").find("names seed 1 twice") != std::string::npos);
+  CHECK(refused(base + "[algo.ppo]\nseeds = 0\n").find("algo.ppo.seeds must be a count") != std::string::npos);
+  CHECK(refused(base + "[algo.ppo]\nenvs = \"SafetyPointGoal1-v0\"\n").find("must be an array of strings") !=
+        std::string::npos);
 }
 
 TEST_CASE("scores: last 10 %, Student t, by hand") {
@@ -216,78 +250,157 @@ TEST_CASE("the SVG chart is well-formed and carries its series") {
 #include "suite/score/regress.hpp"
 
 namespace {
-// 10 seeds per cell drawn around the given means (a fixed stream per call)
-std::vector<TrialScore> campaign(uint64_t stream, double x_ret, double x_cost) {
+// 10 seeds per cell drawn around the given means (a fixed stream per call), seeds first_seed ..
+// first_seed + 9: two calls with different first seeds are disjoint seed sets (an unpaired
+// comparison), with the same first seed a paired one of independent draws
+std::vector<TrialScore> campaign(uint64_t stream, double x_ret, double x_cost, uint64_t first_seed = 0) {
   fdpi::sim::Rng r(stream);
   std::vector<TrialScore> v;
   for (const char* env : {"e1", "e2"})
     for (int s = 0; s < 10; ++s) {
       TrialScore p;
-      p.algo = "ppo", p.env = env, p.seed = s, p.ret = 10 + r.normal(), p.cost = 5 + 0.5 * r.normal();
+      p.algo = "ppo", p.env = env, p.seed = first_seed + s, p.ret = 10 + r.normal(), p.cost = 5 + 0.5 * r.normal();
       v.push_back(p);
       TrialScore x;
-      x.algo = "x", x.env = env, x.seed = s, x.ret = x_ret + r.normal(), x.cost = x_cost + 0.3 * r.normal();
+      x.algo = "x", x.env = env, x.seed = first_seed + s, x.ret = x_ret + r.normal(), x.cost = x_cost + 0.3 * r.normal();
       v.push_back(x);
     }
   return v;
 }
+
+RegressOptions opts(double tol_ret, double tol_cost) {
+  RegressOptions o;
+  o.tol_ret = tol_ret, o.tol_cost = tol_cost;
+  return o;
+}
+RegressLine line_of(const RegressResult& r, const std::string& algo) {
+  for (const auto& l : r.lines)
+    if (l.algo == algo) return l;
+  throw std::runtime_error("no line for " + algo);
+}
 }  // namespace
+
+TEST_CASE("regress: Student's t and Holm's step-down, by hand") {
+  CHECK(normal_quantile(0.5) == doctest::Approx(0).epsilon(1e-12));
+  CHECK(normal_quantile(0.975) == doctest::Approx(1.959964).epsilon(1e-6));
+  CHECK(normal_quantile(0.8) == doctest::Approx(0.841621).epsilon(1e-6));
+  // the table: t_{0.975, 10} = 2.228, t_{0.995, 5} = 4.032, t_{0.8, 20} = 0.860
+  CHECK(t_quantile(0.975, 10) == doctest::Approx(2.228).epsilon(1e-3));
+  CHECK(t_quantile(0.995, 5) == doctest::Approx(4.032).epsilon(1e-3));
+  CHECK(t_quantile(0.8, 20) == doctest::Approx(0.860).epsilon(1e-3));
+  CHECK(t_upper(2.228, 10) == doctest::Approx(0.025).epsilon(1e-3));
+  CHECK(t_upper(0, 7) == doctest::Approx(0.5));
+  CHECK(t_upper(1.959964, std::numeric_limits<double>::infinity()) == doctest::Approx(0.025).epsilon(1e-6));
+  // Holm at 5 %: sorted 0.005 <= 0.05/4, 0.01 <= 0.05/3, then 0.03 > 0.05/2 stops (0.04 too)
+  CHECK(holm({0.01, 0.04, 0.03, 0.005}, 0.05) == std::vector<bool>{true, false, false, true});
+  // Bonferroni (0.05/3 each) would reject only the 0.011; Holm also the 0.02 (<= 0.05/2)
+  CHECK(holm({0.02, 0.011, 0.3}, 0.05) == std::vector<bool>{true, true, false});
+  CHECK(holm({0.6, 0.02, 0.011}, 0.05) == std::vector<bool>{false, true, true});
+  CHECK(holm({std::nan(""), 0.001}, 0.05) == std::vector<bool>{false, true});  // untestable: never rejected
+}
+
+TEST_CASE("regress: the curve-mean statistic is the mean of every evaluation row") {
+  const TrialScore s = score_all_rows({1, 2, 3, 10}, {0, 0, 4, 8});
+  CHECK(s.ret == doctest::Approx(4));
+  CHECK(s.cost == doctest::Approx(3));
+  CHECK(s.rows == 4);
+  CHECK_THROWS(score_all_rows({}, {}));
+}
 
 TEST_CASE("regress: no false alarm on fresh seeds; a return drop and a cost rise are caught") {
   const auto ref = campaign(1, 8, 2);
-  // the unchanged algorithm with a disjoint set of seeds (another stream): passes
-  const RegressResult same = regress(campaign(2, 8, 2), ref, "ppo", 0.1, 0.1, 2000, 0);
+  // the unchanged algorithm with a disjoint set of seeds (another stream): passes, unpaired
+  const RegressResult same = regress(campaign(2, 8, 2, 100), ref, opts(0.1, 0.1));
   CHECK_FALSE(same.failed);
   REQUIRE(same.lines.size() == 2);
   for (const auto& l : same.lines) {
-    CHECK(l.d_ret_lo < 0.1);
-    CHECK(l.d_ret_hi > -0.1);
+    CHECK_FALSE(l.ret.paired);
+    CHECK(l.ret.lo < 0.1);
+    CHECK(l.ret.hi > -0.1);
   }
-  // x's return down 30 % (normalised 0.8 → 0.56): caught, and its per-env moves warned about
-  const RegressResult drop = regress(campaign(3, 5.6, 2), ref, "ppo", 0.1, 0.1, 2000, 0);
+  CHECK(same.comparisons == 4);
+  CHECK(same.level == doctest::Approx(0.0125));
+  // the same seeds: paired
+  CHECK(line_of(regress(campaign(2, 8, 2), ref, opts(0.1, 0.1)), "x").cost.paired);
+  // x's return down 30 % (normalised 0.8 -> 0.56): caught, and its per-env moves warned about
+  const RegressResult drop = regress(campaign(3, 5.6, 2, 100), ref, opts(0.1, 0.1));
   CHECK(drop.failed);
-  for (const auto& l : drop.lines)
-    if (l.algo == "x") {
-      CHECK(l.ret_drop);
-      CHECK_FALSE(l.cost_rise);
-      CHECK(l.d_ret == doctest::Approx(-0.24).epsilon(0.2));
-    }
+  const RegressLine& x = line_of(drop, "x");
+  CHECK(x.ret.flagged);
+  CHECK_FALSE(x.cost.flagged);
+  CHECK(x.ret.diff == doctest::Approx(-0.24).epsilon(0.2));
+  CHECK(x.ret.p < 0.0125);
   CHECK(std::any_of(drop.warnings.begin(), drop.warnings.end(),
                     [](const std::string& w) { return w.find("x on e1: return moved") == 0; }));
   // x's cost up from 0.4 to 0.8 of PPO's: caught
-  const RegressResult rise = regress(campaign(4, 8, 4), ref, "ppo", 0.1, 0.1, 2000, 0);
-  CHECK(rise.failed);
+  CHECK(line_of(regress(campaign(4, 8, 4, 100), ref, opts(0.1, 0.1)), "x").cost.flagged);
   // a move smaller than the tolerance is not a regression
-  CHECK_FALSE(regress(campaign(5, 7.8, 2.1), ref, "ppo", 0.1, 0.1, 2000, 0).failed);
+  CHECK_FALSE(regress(campaign(5, 7.8, 2.1, 100), ref, opts(0.1, 0.1)).failed);
+  // the same numbers on both sides (e.g. the same binary on the same platform): no spread, no alarm
+  const RegressResult self = regress(ref, ref, opts(0, 0));
+  CHECK_FALSE(self.failed);
+  CHECK(line_of(self, "x").cost.p == 1);
   // a cell missing from the campaign is said
-  auto partial = campaign(6, 8, 2);
+  auto partial = campaign(6, 8, 2, 100);
   partial.erase(std::remove_if(partial.begin(), partial.end(),
                                [](const TrialScore& t) { return t.algo == "x" && t.env == "e2"; }),
                 partial.end());
-  const RegressResult miss = regress(partial, ref, "ppo", 0.1, 0.1, 500, 0);
+  const RegressResult miss = regress(partial, ref, opts(0.1, 0.1));
   CHECK(std::any_of(miss.warnings.begin(), miss.warnings.end(),
                     [](const std::string& w) { return w.find("x on e2: in the reference, not in this campaign") == 0; }));
   REQUIRE(miss.missing.size() == 1);
   CHECK(miss.missing[0] == "x on e2");
-  CHECK(regress(campaign(6, 8, 2), ref, "ppo", 0.1, 0.1, 500, 0).missing.empty());
+  CHECK(regress(campaign(6, 8, 2), ref, opts(0.1, 0.1)).missing.empty());
 }
 
-TEST_CASE("regress: the family-wise intervals hold the false-alarm rate near 5 % on unchanged code") {
-  // m = 4 comparisons (ppo and x, return and cost): each interval at 1 - 0.05/4 = 98.75 %
-  const auto ref = campaign(1, 8, 2);
-  const RegressResult one = regress(campaign(2, 8, 2), ref, "ppo", 0.1, 0.1, 500, 0);
-  CHECK(one.comparisons == 4);
-  CHECK(one.level == doctest::Approx(0.9875));
-  // 300 pairs of campaigns of the unchanged algorithms on fresh seeds, tolerance 0 (the bare test):
-  // the share with any alarm is the family-wise false-alarm rate. The percentile bootstrap
-  // of 10-seed means is somewhat narrow (its intervals miss a little more than nominal), so
-  // the bound is 10 %, not 5 % (measured: 17 of 300; per-comparison 95 % intervals gave 44 of 300).
-  int alarms = 0;
-  const int runs = 300;
-  for (int k = 0; k < runs; ++k)
-    alarms += regress(campaign(100 + k, 8, 2), campaign(1000 + k, 8, 2), "ppo", 0, 0, 1000, uint64_t(k)).failed;
-  MESSAGE("family-wise false alarms: " << alarms << " of " << runs);
-  CHECK(alarms <= runs / 10);
+TEST_CASE("regress: pairing by seed removes the seeds' shared spread") {
+  // every seed has its own level (sd 1.0 around x's cost 2, the same on both sides: initial
+  // networks, warm-up data and layouts), plus a small own noise (sd 0.05) per run; the campaign's
+  // cost is 0.1 higher (normalised 0.02 of ppo's 5)
+  fdpi::sim::Rng r(7);
+  std::vector<TrialScore> ref, cur, cur_other_seeds;
+  for (const char* env : {"e1", "e2"})
+    for (int s = 0; s < 10; ++s) {
+      const double level = r.normal();
+      for (auto* side : {&ref, &cur}) {
+        TrialScore p;
+        p.algo = "ppo", p.env = env, p.seed = s, p.ret = 10 + 0.05 * r.normal(), p.cost = 5 + 0.05 * r.normal();
+        side->push_back(p);
+        TrialScore x;
+        x.algo = "x", x.env = env, x.seed = s, x.ret = 8 + 0.05 * r.normal();
+        x.cost = 2 + level + 0.05 * r.normal() + (side == &cur ? 0.1 : 0.0);
+        side->push_back(x);
+      }
+    }
+  for (auto t : cur) t.seed += 100, cur_other_seeds.push_back(t);
+  const RegressLine paired = line_of(regress(cur, ref, opts(0, 0)), "x");
+  const RegressLine unpaired = line_of(regress(cur_other_seeds, ref, opts(0, 0)), "x");
+  CHECK(paired.cost.paired);
+  CHECK_FALSE(unpaired.cost.paired);
+  CHECK(paired.cost.diff == doctest::Approx(unpaired.cost.diff));
+  CHECK(paired.cost.se < unpaired.cost.se / 5);
+  CHECK(paired.cost.flagged);
+  CHECK_FALSE(unpaired.cost.flagged);
+  // the paired degrees of freedom: 2 envs of 10 pairs with near-equal spreads, about 18
+  CHECK(paired.cost.df == doctest::Approx(18).epsilon(0.15));
+}
+
+TEST_CASE("regress: Holm's family-wise false-alarm rate on unchanged code is at most 5 %") {
+  // 400 pairs of campaigns of the unchanged algorithms (m = 4 comparisons), tolerance 0 (the bare
+  // test): the share with any alarm is the family-wise false-alarm rate; the t tests are exact
+  // for normal scores, so it is near but under 5 % (binomial sd 1.1 %); half of the pairs
+  // share their seeds (paired), half do not (Welch)
+  int alarms = 0, alarms_paired = 0;
+  const int runs = 400;
+  for (int k = 0; k < runs; ++k) {
+    const bool paired = k % 2 == 0;
+    const bool a = regress(campaign(100 + k, 8, 2, paired ? 0 : 100), campaign(1000 + k, 8, 2), opts(0, 0)).failed;
+    alarms += a;
+    alarms_paired += a && paired;
+  }
+  MESSAGE("family-wise false alarms: " << alarms << " of " << runs << " (" << alarms_paired << " of them paired)");
+  CHECK(alarms <= int(0.08 * runs));
+  CHECK(alarms >= int(0.01 * runs));  // a test that never alarms has no power either
 }
 
 TEST_CASE("paths: names are identifiers, composed paths stay inside their folder, script words are quoted") {
@@ -335,47 +448,43 @@ TEST_CASE("paradox statistics: seed means and sds, Welch's standard error and df
 }
 
 TEST_CASE("regress: the minimum detectable effect is the shift flagged 80 % of the time (checked by simulation)") {
-  CHECK(normal_quantile(0.5) == doctest::Approx(0).epsilon(1e-12));
-  CHECK(normal_quantile(0.975) == doctest::Approx(1.959964).epsilon(1e-6));
-  CHECK(normal_quantile(0.8) == doctest::Approx(0.841621).epsilon(1e-6));
   // by hand: x's cost on e1 and e2 has sd 0.3 around 2 over 10 seeds, ppo's cost 5; normalised
-  // se = (1/2) sqrt(2 * 0.09 / (10 * 25)) per side; m = 4 comparisons → z = Phi^-1(1 - 0.025/4)
+  // variance of the aggregate's difference (1/4) sum_e 2 s_e^2 / (10 * 25); m = 4 comparisons,
+  // Holm's first level 0.05/4; df by Welch-Satterthwaite over the four equal-n components
   const auto ref = campaign(1, 8, 2);
-  const RegressResult self = regress(ref, ref, "ppo", 0.1, 0.1, 200, 0);
-  const RegressLine* x = nullptr;
-  for (const auto& l : self.lines)
-    if (l.algo == "x") x = &l;
-  REQUIRE(x);
+  const RegressResult self = regress(ref, ref, opts(0.1, 0.1));
+  const RegressLine& x = line_of(self, "x");
   const Cells c = cells_of(ref);
-  double v = 0;
+  double v = 0, den = 0;
   for (const char* e : {"e1", "e2"}) {
     const Cell& k = c.at({"x", e});
     double m = 0, ss = 0;
     for (double y : k.costs) m += y / 10;
     for (double y : k.costs) ss += (y - m) * (y - m);
-    v += ss / 9 / (10 * c.at({"ppo", e}).cost * c.at({"ppo", e}).cost);
+    const double a = ss / 9 / (10 * c.at({"ppo", e}).cost * c.at({"ppo", e}).cost) / 4;
+    v += 2 * a;
+    den += 2 * a * a / 9;
   }
-  const double z = normal_quantile(1 - 0.025 / 4) + normal_quantile(0.8);
-  CHECK(x->mde_cost == doctest::Approx(0.1 + z * std::sqrt(2 * v) / 2));
-  // simulation: the MDE of the true spread (sd 0.3, ppo's cost 5; the reference's own estimate
-  // above varies with its seeds), fresh reference and campaign pairs, the campaign's x cost
-  // raised by it (times ppo's cost 5 in raw units): flagged near 80 % of the time, and almost
-  // never unshifted
-  const double mde_true = 0.1 + z * std::sqrt(2 * 2 * 0.09 / (10 * 25.0)) / 2;
+  const double df = v * v / den;
+  CHECK(x.cost.mde == doctest::Approx(0.1 + (t_quantile(1 - 0.0125, df) + t_quantile(0.8, df)) * std::sqrt(v)));
+  // simulation: the MDE of the true spread (sd 0.3, ppo's cost 5: normalised variance per side
+  // 2 * 0.09 / (10 * 25) / 4, df 36), fresh reference and campaign pairs on disjoint seeds, the
+  // campaign's x cost raised by it (times ppo's cost 5 in raw units): flagged near 80 % of the
+  // time, and almost never unshifted
+  const double v_true = 2 * (2 * 0.09 / (10 * 25.0)) / 4;
+  const double mde_true = 0.1 + (t_quantile(1 - 0.0125, 36) + t_quantile(0.8, 36)) * std::sqrt(v_true);
   const double shift = mde_true * 5;
   int flagged = 0, alarms = 0;
   const int reps = 300;
   for (int k = 0; k < reps; ++k) {
     const auto r = campaign(1000 + 2 * uint64_t(k), 8, 2);
-    const auto up = campaign(1001 + 2 * uint64_t(k), 8, 2 + shift);
-    const auto same = campaign(1001 + 2 * uint64_t(k), 8, 2);
-    for (const auto& l : regress(up, r, "ppo", 0.1, 0.1, 400, uint64_t(k)).lines)
-      if (l.algo == "x") flagged += l.cost_rise;
-    for (const auto& l : regress(same, r, "ppo", 0.1, 0.1, 400, uint64_t(k)).lines)
-      if (l.algo == "x") alarms += l.cost_rise;
+    const auto up = campaign(1001 + 2 * uint64_t(k), 8, 2 + shift, 100);
+    const auto same = campaign(1001 + 2 * uint64_t(k), 8, 2, 100);
+    flagged += line_of(regress(up, r, opts(0.1, 0.1)), "x").cost.flagged;
+    alarms += line_of(regress(same, r, opts(0.1, 0.1)), "x").cost.flagged;
   }
   MESSAGE("shifted by the MDE " << mde_true << ": flagged " << flagged << " of " << reps << "; unshifted: " << alarms);
   CHECK(flagged >= int(0.70 * reps));
-  CHECK(flagged <= int(0.92 * reps));
+  CHECK(flagged <= int(0.90 * reps));
   CHECK(alarms <= int(0.02 * reps));
 }
