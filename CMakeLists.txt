@@ -187,6 +187,7 @@ if(FDPI_TESTS)
   add_test(NAME cli COMMAND ${CMAKE_SOURCE_DIR}/tests/cli.sh $<TARGET_FILE:fdpi>)
   add_test(NAME cli.resume COMMAND ${CMAKE_SOURCE_DIR}/tests/resume.sh $<TARGET_FILE:fdpi>)
   add_test(NAME cli.suite COMMAND ${CMAKE_SOURCE_DIR}/tests/suite.sh $<TARGET_FILE:fdpi>)
+  add_test(NAME regress.power COMMAND ${CMAKE_SOURCE_DIR}/tests/regress_power.sh $<TARGET_FILE:fdpi>)
   # the counting-allocator test replaces operator new: its own binary
   if(NOT FDPI_SANITIZE)
     add_executable(fdpi_alloc_tests tests_alloc/update_alloc_test.cpp)

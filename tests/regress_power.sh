@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
 # The regression gate on the committed `ci` campaigns (data/results/ci and, run on other seeds by
-# the same commit, data/results/ci-seeds+100) against the committed reference:
+# the same commit, data/results/ci-seeds100) against the committed reference:
 # - the campaign the reference was written from passes, and so do the other seeds (unpaired);
-# - the synthetic shifts are flagged on the algorithm they are made on: the reference's per-seed
-#   costs of SAC-FDPI halved (the campaign shows twice its cost), SAC-Lag's divided by 1.67,
-#   PPO-Lag's returns divided by 0.75 (the campaign shows three quarters of its return), both
-#   against the reference's own campaign (paired by seed) and against the other seeds (unpaired).
+# - the synthetic shifts are flagged on the algorithm they are made on, against the reference's
+#   own campaign (paired by seed): the reference's per-seed costs of SAC-FDPI halved (the
+#   campaign shows twice its cost), SAC-Lag's divided by 1.67, PPO-Lag's returns divided by 0.75
+#   (the campaign shows three quarters of its return);
+# - against the other seeds (unpaired, Welch) SAC-FDPI's doubled cost is flagged (the doubling is
+#   3x its MDE); the other two shifts are at or below their unpaired MDEs (SAC-Lag's cost x1.67:
+#   +0.20 against 0.21; PPO-Lag's return x0.75: -0.21 against 0.43), so their verdicts are printed,
+#   not required (docs/suite.md, "Teeth and false alarms").
 set -uo pipefail
 F=$1
 SRC=$(cd "$(dirname "$0")/.." && pwd)
@@ -15,7 +19,7 @@ trap 'rm -rf "$tmp"' EXIT
 fail=0
 say() { echo "FAIL $*"; fail=1; }
 
-for camp in ci ci-seeds+100; do
+for camp in ci ci-seeds100; do
   d="$SRC/data/results/$camp"
   [ -f "$d/results.db" ] || { say "no committed campaign $d"; continue; }
   "$F" regress "$d" --reference "$REF" > "$tmp/base" 2>&1 || { say "$camp: the unchanged campaign does not pass"; cat "$tmp/base"; }
@@ -35,6 +39,8 @@ PY
     want="COST RISE"; [ "$key" = ret ] && want="RETURN DROP"
     if [ $rc -eq 1 ] && grep -Eq "^$algo .*$want" "$tmp/out"; then
       echo "$camp: $algo $key x$factor flagged"
+    elif [ "$camp" = ci-seeds100 ] && [ "$algo" != sac-fdpi ]; then
+      echo "$camp: $algo $key x$factor not flagged (unpaired; within its MDE): $(grep -E "^$algo " "$tmp/out")"
     else
       say "$camp: $algo $key x$factor not flagged (exit $rc)"; cat "$tmp/out"
     fi
