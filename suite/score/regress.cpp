@@ -178,9 +178,13 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
     }
     out.lines.push_back(L);
   }
-  // Holm over every testable comparison of the family
+  // Holm over the whole family, m = 2 x the reference's algorithms: a comparison this campaign
+  // cannot make (no trials of that algorithm) counts as not rejected (p = 1), so that a campaign
+  // run for some algorithms only decides as the full campaign would where the others are the
+  // reference's own bits (their p is then 1)
   std::vector<double> p;
   for (auto& L : out.lines) p.push_back(L.ret.p), p.push_back(L.cost.p);
+  while (int(p.size()) < out.comparisons) p.push_back(1.0);
   const std::vector<bool> rej = holm(p, o.alpha);
   for (size_t i = 0; i < out.lines.size(); ++i) {
     RegressLine& L = out.lines[i];

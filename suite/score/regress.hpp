@@ -50,7 +50,7 @@ struct RegressResult {
   std::vector<std::string> warnings;  // per-env moves, missing cells, untestable comparisons
   std::vector<std::string> missing;   // "algo on env": reference cells the campaign has no finished trial of
   bool failed = false;
-  int comparisons = 0;  // m: return and cost per algorithm
+  int comparisons = 0;  // m: return and cost per algorithm of the reference (the family)
   double level = 0;     // Holm's first level, alpha / m
 };
 

@@ -353,6 +353,31 @@ TEST_CASE("regress: no false alarm on fresh seeds; a return drop and a cost rise
   CHECK(regress(campaign(6, 8, 2), ref, opts(0.1, 0.1)).missing.empty());
 }
 
+TEST_CASE("regress: a campaign of some algorithms decides as the full one with the others unchanged") {
+  // the reference: ppo and x (campaign()), the campaign: x alone with its cost raised, or x with
+  // the reference's own ppo scores beside it (p = 1 for them): the same Holm family (m = 4), the
+  // same verdicts, at every shift
+  const auto ref = campaign(1, 8, 2);
+  int in_window = 0;  // shifts whose p lies where a family of 2 would reject and one of 4 not
+  for (int k = 0; k <= 60; ++k) {
+    const double up = 0.01 * k;
+    auto x_only = campaign(2, 8, 2 + up);
+    x_only.erase(std::remove_if(x_only.begin(), x_only.end(), [](const TrialScore& t) { return t.algo != "x"; }),
+                 x_only.end());
+    auto full = x_only;
+    for (const auto& t : ref)
+      if (t.algo == "ppo") full.push_back(t);
+    const RegressResult a = regress(x_only, ref, opts(0, 0)), b = regress(full, ref, opts(0, 0));
+    CHECK(a.comparisons == 4);
+    CHECK(a.level == doctest::Approx(0.0125));
+    CHECK(line_of(a, "x").cost.p == doctest::Approx(line_of(b, "x").cost.p));
+    CHECK(line_of(a, "x").cost.flagged == line_of(b, "x").cost.flagged);
+    const double p = line_of(a, "x").cost.p;
+    in_window += p > 0.0125 && p <= 0.025;
+  }
+  CHECK(in_window > 0);
+}
+
 TEST_CASE("regress: pairing by seed removes the seeds' shared spread") {
   // every seed has its own level (sd 1.0 around x's cost 2, the same on both sides: initial
   // networks, warm-up data and layouts), plus a small own noise (sd 0.05) per run; the campaign's
