@@ -7,7 +7,7 @@
 #   campaign shows twice its cost), SAC-Lag's divided by 1.67, PPO-Lag's returns divided by 0.75
 #   (the campaign shows three quarters of its return);
 # - against the other seeds (unpaired, Welch) SAC-FDPI's doubled cost is flagged (the doubling is
-#   3x its MDE); the other two shifts are at or below their unpaired MDEs (SAC-Lag's cost x1.67:
+#   4x its MDE); the other two shifts are at or below their unpaired MDEs (SAC-Lag's cost x1.67:
 #   +0.20 against 0.21; PPO-Lag's return x0.75: -0.21 against 0.43), so their verdicts are printed,
 #   not required (docs/suite.md, "Teeth and false alarms").
 set -uo pipefail
