@@ -100,7 +100,7 @@ rc=${PIPESTATUS[0]}
 [ $rc -eq 2 ] && exit 2
 verdict=pass
 if [ -n "$algos" ]; then  # the others are NOT CHECKED (exit 1): the verdict is whether one of these is flagged
-  pat="^($(echo "$algos" | sed 's/,/|/g')) .*(COST RISE|RETURN DROP)"
+  pat="^($(echo "$algos" | sed 's/,/|/g')) .*(COST RISE|RETURN DROP|RETURN RISE|COST DROP)"
   grep -Eq "$pat" "$out.regress" && verdict=fail
 else
   [ $rc -eq 1 ] && verdict=fail

@@ -1,11 +1,13 @@
-// fdpi regress DIR --reference FILE [--update [--statistic S]] [--tolerance-return T] [--tolerance-cost T]
+// fdpi regress DIR --reference FILE [--update [--statistic S] [--sides worse|both]] [--tolerance-return T] [--tolerance-cost T]
 // Compares a campaign folder's finished trials (results.db) with a reference file of per-seed
 // scores (JSON: campaign, normaliser, statistic, tolerance {return, cost}, commit, scores[]).
 // Exit 1 with a table when a regression is shown (suite/score/regress.hpp), 0 otherwise;
 // --update writes the reference from this campaign instead (deliberately). The statistic is
 // each trial's score: "last-10%" (the paper's: the mean of the last tenth of its evaluation
 // rows; the default) or "curve-mean" (the mean of every evaluation row: the area under the
-// learning curve, which averages many more episodes).
+// learning curve, which averages many more episodes). The sides: "worse" (the default: a return
+// drop or a cost rise is flagged) or "both" (a move of either in either direction; the better
+// direction is reported as a change, to be recorded deliberately if it is meant).
 //
 // fdpi regress DIR --golden FILE [--update]
 // The exact tier: every finished trial's progress rows (all columns but Time/*, as written,
@@ -223,7 +225,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi regress: name a campaign folder (holding results.db)");
   const fs::path dir(argv[0]);
   const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()),
-                  {"reference", "golden", "statistic", "tolerance-return", "tolerance-cost"}, {"update"}, "fdpi regress");
+                  {"reference", "golden", "statistic", "sides", "tolerance-return", "tolerance-cost"}, {"update"}, "fdpi regress");
   if (args.has("golden") == args.has("reference"))
     throw UsageError("fdpi regress: give either --reference FILE (scores) or --golden FILE (exact rows)");
   if (!fs::exists(dir / "results.db")) throw UsageError("fdpi regress: " + dir.string() + " holds no results.db");
@@ -231,24 +233,31 @@ int cmd_regress(const std::vector<std::string>& argv) {
   if (args.has("golden")) return golden(dir, store, args.required("golden"), args.has("update"));
   const std::string ref_path = args.required("reference");
   // the statistic: --statistic when writing a reference, else the reference's own
-  std::string statistic = "last-10%";
+  // and the sides, likewise
+  std::string statistic = "last-10%", sides = "worse";
   nlohmann::json j = nlohmann::json::object();
   if (!args.has("update")) {
     if (!fs::exists(ref_path)) throw UsageError("fdpi regress: no reference file " + ref_path + " (--update writes one)");
     j = read_json(ref_path);
-    if (args.has("statistic"))
-      throw UsageError("fdpi regress: --statistic is chosen when the reference is written (--update); " + ref_path +
-                       " says which one it holds");
+    for (const char* o : {"statistic", "sides"})
+      if (args.has(o))
+        throw UsageError(std::string("fdpi regress: --") + o + " is chosen when the reference is written (--update); " +
+                         ref_path + " says which one it holds");
     if (j.is_object() && j.contains("statistic")) statistic = json_string(j, "statistic", ref_path);
+    if (j.is_object() && j.contains("sides")) sides = json_string(j, "sides", ref_path);
   } else {
     if (fs::exists(ref_path)) {
       const nlohmann::json old = read_json(ref_path);
       if (old.is_object() && old.contains("statistic")) statistic = json_string(old, "statistic", ref_path);
+      if (old.is_object() && old.contains("sides")) sides = json_string(old, "sides", ref_path);
     }
     if (args.has("statistic")) statistic = args.str("statistic", "");
+    if (args.has("sides")) sides = args.str("sides", "");
   }
   if (statistic != "last-10%" && statistic != "curve-mean")
     throw UsageError("fdpi regress: unknown statistic '" + statistic + "' (accepted: last-10%, curve-mean)");
+  if (sides != "worse" && sides != "both")
+    throw UsageError("fdpi regress: unknown sides '" + sides + "' (accepted: worse, both)");
   std::vector<TrialScore> cur;
   for (const TrialRecord& t : store.trials()) {
     if (t.status != "finished") continue;
@@ -292,6 +301,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
     j["campaign"] = campaign;
     j["normaliser"] = normaliser;
     j["statistic"] = statistic;
+    j["sides"] = sides;
     j["tolerance"] = {{"return", tol("return", old, 0.1)}, {"cost", tol("cost", old, 0.1)}};
     std::set<std::string> ran_by;  // the commits that ran the trials (not the one writing this file)
     for (const TrialRecord& t : store.trials())
@@ -307,7 +317,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
     {  // the power of the gate this reference makes (the campaign compared with itself)
       const double tr0 = j["tolerance"]["return"].get<double>(), tc0 = j["tolerance"]["cost"].get<double>();
       RegressOptions ro;
-      ro.normaliser = normaliser, ro.tol_ret = tr0, ro.tol_cost = tc0;
+      ro.normaliser = normaliser, ro.tol_ret = tr0, ro.tol_cost = tc0, ro.two_sided = sides == "both";
       const RegressResult self = regress(cur, cur, ro);
       nlohmann::ordered_json p = nlohmann::ordered_json::object();
       auto num = [](double x) { return std::isnan(x) ? nlohmann::ordered_json() : nlohmann::ordered_json(x); };
@@ -365,14 +375,16 @@ int cmd_regress(const std::vector<std::string>& argv) {
   }
   const double tr = tol("return", j, 0.1), tc = tol("cost", j, 0.1);
   RegressOptions ro;
-  ro.normaliser = normaliser, ro.tol_ret = tr, ro.tol_cost = tc;
+  ro.normaliser = normaliser, ro.tol_ret = tr, ro.tol_cost = tc, ro.two_sided = sides == "both";
   const RegressResult r = regress(cur, ref, ro);
   std::printf("regression check of %s against %s (reference commit %s; statistic %s; normalised by the reference's %s "
-              "means; tolerance return %g, cost %g; one-sided t tests, paired by seed where both sides hold the same "
+              "means; tolerance return %g, cost %g; %s t tests, paired by seed where both sides hold the same "
               "seeds, Holm over %d comparisons at a family-wise %g %%: the first at %.3g %%)\n",
               dir.c_str(), ref_path.c_str(),
               j.contains("commit") && j["commit"].is_string() ? j["commit"].get<std::string>().c_str() : "?",
-              statistic.c_str(), normaliser.c_str(), tr, tc, r.comparisons, 100 * ro.alpha, 100 * r.level);
+              statistic.c_str(), normaliser.c_str(), tr, tc,
+              ro.two_sided ? "two-sided (a move either way)" : "one-sided (return down, cost up)", r.comparisons,
+              100 * ro.alpha, 100 * r.level);
   std::printf("%-16s %8s %8s %25s %8s | %8s %8s %25s %8s  %s\n", "algorithm", "ref ret", "ret", "diff [bounds]", "p",
               "ref cost", "cost", "diff [bounds]", "p", "verdict");
   auto cell = [](const RegressTest& t) {
@@ -386,17 +398,27 @@ int cmd_regress(const std::vector<std::string>& argv) {
     std::snprintf(b, sizeof b, p < 1e-4 ? "%.1e" : "%.4f", p);
     return std::string(b);
   };
+  // what moved, in words: "return down", "cost up" (worse), "return up", "cost down" (better)
+  auto moves = [](const RegressLine& l) {
+    std::string m;
+    if (l.ret.flagged) m += l.ret.worse ? "return down" : "return up";
+    if (l.cost.flagged) m += std::string(m.empty() ? "" : ", ") + (l.cost.worse ? "cost up" : "cost down");
+    return m;
+  };
+  auto label = [](const RegressLine& l) {  // the table's verdict
+    std::string m;
+    if (l.ret.flagged) m += l.ret.worse ? "RETURN DROP" : "RETURN RISE";
+    if (l.cost.flagged) m += std::string(m.empty() ? "" : ", ") + (l.cost.worse ? "COST RISE" : "COST DROP");
+    return m;
+  };
   for (const auto& l : r.lines) {
+    const std::string v = label(l);
     std::printf("%-16s %8.3f %8.3f %25s %8s | %8.3f %8.3f %25s %8s  %s\n", l.algo.c_str(), l.ret.ref, l.ret.cur,
                 cell(l.ret).c_str(), pv(l.ret.p).c_str(), l.cost.ref, l.cost.cur, cell(l.cost).c_str(),
-                pv(l.cost.p).c_str(),
-                l.ret.flagged && l.cost.flagged ? "RETURN DROP, COST RISE"
-                : l.ret.flagged                 ? "RETURN DROP"
-                : l.cost.flagged                ? "COST RISE"
-                                                : "ok");
+                pv(l.cost.p).c_str(), v.empty() ? "ok" : v.c_str());
   }
   std::printf("(bounds: diff -/+ t_{1 - %.3g %%} se, the level of Holm's first step; *: paired by seed)\n",
-              100 * r.level);
+              100 * r.level / (ro.two_sided ? 2 : 1));
   std::printf("\nthe gate's power: the smallest shift of the normalised mean it flags with probability >= 80 %% "
               "(minimum detectable effect, from the reference's per-seed spread with this campaign's seeds, unpaired; "
               "its share of the reference's value)\n");
@@ -418,9 +440,13 @@ int cmd_regress(const std::vector<std::string>& argv) {
     for (const auto& c : r.missing) m += m.empty() ? "" : ", ", m += c;
     std::printf("NOT CHECKED: %s (in the reference, no finished trial here)\n", m.c_str());
   }
-  std::printf("%s\n", r.failed           ? "REGRESSION: see the table above"
-                       : r.missing.empty() ? "no regression shown"
-                                           : "INCOMPLETE: no regression shown on what was compared, the rest was not checked");
+  std::printf("%s\n", r.regressed ? "REGRESSION: see the table above"
+                     : r.failed    ? "CHANGED: a significant move that is not a return drop or a cost rise (table above; "
+                                     "a return that rises is how a constraint that stopped binding shows first); if it "
+                                     "is meant, record the reference again (--update)"
+                     : r.missing.empty()
+                         ? "no regression shown"
+                         : "INCOMPLETE: no regression shown on what was compared, the rest was not checked");
   // the verdict in plain words, one line
   int same = 0;
   std::string moved;
@@ -430,8 +456,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
       continue;
     }
     if (!moved.empty()) moved += ", ";
-    moved += l.algo;
-    moved += l.ret.flagged && l.cost.flagged ? " (return down, cost up)" : l.ret.flagged ? " (return down)" : " (cost up)";
+    moved += l.algo + " (" + moves(l) + ")";
   }
   const int n = int(r.lines.size());
   std::printf("verdict: %s on %d of %d algorithms (tolerance %g return, %g cost, normalised; family-wise %g %%)%s%s\n",

@@ -157,24 +157,33 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
       T.diff = T.cur - T.ref;
       T.se = std::sqrt(v);
       T.df = dfden > 0 ? v * v / dfden : (v == 0 ? std::numeric_limits<double>::infinity() : kNaN);
-      const double effect = sign * T.diff - tol;  // > 0: beyond the tolerance in the bad direction
-      if (std::isnan(v)) {  // one seed in a cell: no spread to test with, the tolerance alone decides
-        T.point = true;
-        T.p = effect > 0 ? 0 : 1;
-        T.lo = T.hi = T.diff;
-      } else if (v == 0) {  // no spread at all (e.g. bit-identical sides): the sign decides
-        T.p = effect > 0 ? 0 : 1;
+      const double bad = sign * T.diff - tol;    // > 0: beyond the tolerance in the worse direction
+      const double good = -sign * T.diff - tol;  // > 0: beyond it in the better direction
+      double p_bad = 1, p_good = 1;
+      const double sides = o.two_sided ? 2 : 1;
+      if (std::isnan(v) || v == 0) {  // one seed in a cell (no spread to test with) or no spread at all
+        // (e.g. bit-identical sides): the tolerance alone decides
+        T.point = std::isnan(v);
+        p_bad = bad > 0 ? 0 : 1;
+        p_good = good > 0 ? 0 : 1;
         T.lo = T.hi = T.diff;
       } else {
-        T.p = t_upper(effect / T.se, T.df);
-        const double q = t_quantile(1 - out.level, T.df);
+        p_bad = t_upper(bad / T.se, T.df);
+        p_good = t_upper(good / T.se, T.df);
+        const double q = t_quantile(1 - out.level / sides, T.df);
         T.lo = T.diff - q * T.se;
         T.hi = T.diff + q * T.se;
+      }
+      if (o.two_sided) {
+        T.worse = p_bad <= p_good;
+        T.p = std::min(1.0, 2 * std::min(p_bad, p_good));
+      } else {
+        T.p = p_bad;
       }
       const double df0 = df0den > 0 ? v0 * v0 / df0den : kNaN;
       T.mde = std::isnan(v0) || std::isnan(df0)
                   ? kNaN
-                  : tol + (t_quantile(1 - out.level, df0) + t_quantile(0.8, df0)) * std::sqrt(v0);
+                  : tol + (t_quantile(1 - out.level / sides, df0) + t_quantile(0.8, df0)) * std::sqrt(v0);
     }
     out.lines.push_back(L);
   }
@@ -191,6 +200,7 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
     L.ret.flagged = rej[2 * i];
     L.cost.flagged = rej[2 * i + 1];
     out.failed = out.failed || L.ret.flagged || L.cost.flagged;
+    out.regressed = out.regressed || (L.ret.flagged && L.ret.worse) || (L.cost.flagged && L.cost.worse);
     for (int j = 0; j < 2; ++j) {
       const RegressTest& T = j ? L.cost : L.ret;
       const std::string what = L.algo + ": its " + (j ? "cost" : "return");

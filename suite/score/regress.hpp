@@ -1,8 +1,12 @@
 // Cost/return regression of a campaign against a committed reference (per-seed scores).
 // Both sides are normalised by one fixed yardstick, the reference's normaliser (PPO) means per
 // env; per algorithm the aggregate (mean over envs) of the current campaign minus the
-// reference's. Each algorithm gets two one-sided tests: its return fell by more than the
-// return tolerance, its cost rose by more than the cost tolerance. The test is Student's t on
+// reference's. Each algorithm gets two tests: one-sided (sides "worse", the default) its return
+// fell by more than the return tolerance and its cost rose by more than the cost tolerance;
+// two-sided (sides "both") either moved beyond its tolerance in either direction, which is what
+// a learner that stops honouring its constraint shows first (the return rises with the cost, as
+// with a feasibility test that passes every state); a move in the better direction is then
+// reported as a change, not a regression. The test is Student's t on
 // the aggregate's difference: paired by seed when both sides hold the same seeds in every
 // env of the algorithm (the same seed gives both sides the same initial networks, warm-up data
 // and evaluation layouts, so their share of the spread cancels), else Welch's with the
@@ -21,20 +25,22 @@ struct RegressOptions {
   std::string normaliser = "ppo";
   double tol_ret = 0, tol_cost = 0;  // normalised units
   double alpha = 0.05;               // family-wise false-alarm rate
+  bool two_sided = false;            // sides "both": a move either way is flagged
 };
 
-// one one-sided comparison (a return drop or a cost rise)
+// one comparison: a return drop or a cost rise (one-sided), or a move of either (two-sided)
 struct RegressTest {
   double ref = 0, cur = 0, diff = 0;  // normalised aggregates, cur - ref
   double se = 0, df = 0;              // standard error of diff and its degrees of freedom (NaN: untestable)
-  double lo = 0, hi = 0;              // diff -/+ t_{1-alpha/m, df} se: the bound Holm's first step uses
-  double p = 1;                       // one-sided p-value of (shift beyond the tolerance)
+  double lo = 0, hi = 0;              // diff -/+ t_{1-alpha/m, df} se (alpha/2m two-sided): Holm's first step's bound
+  double p = 1;                       // p-value of (shift beyond the tolerance): one-sided, or two-sided
+  bool worse = true;                  // the direction tested (two-sided: the one the shift points to)
   bool paired = false;
   bool point = false;    // a cell with one seed: no spread, the difference against the tolerance alone
   bool flagged = false;  // Holm rejects "no regression"
   // the gate's power: the smallest shift of the normalised mean (return down, cost up) that it
   // flags with probability >= 80 % when it is the only one, i.e. at Holm's first level alpha/m:
-  // tolerance + (t_{1-alpha/m} + t_{0.8}) se0, se0 from the reference's per-seed spread with the
+  // tolerance + (t_{1-alpha/m} + t_{0.8}) se0 (two-sided: t_{1-alpha/2m}), se0 from the reference's per-seed spread with the
   // campaign's seeds per cell (the reference's when it is recorded), unpaired (pairing can only
   // narrow it); NaN with one seed in a cell
   double mde = 0;
@@ -49,7 +55,8 @@ struct RegressResult {
   std::vector<RegressLine> lines;
   std::vector<std::string> warnings;  // per-env moves, missing cells, untestable comparisons
   std::vector<std::string> missing;   // "algo on env": reference cells the campaign has no finished trial of
-  bool failed = false;
+  bool failed = false;     // some comparison flagged
+  bool regressed = false;  // some comparison flagged in the worse direction
   int comparisons = 0;  // m: return and cost per algorithm of the reference (the family)
   double level = 0;     // Holm's first level, alpha / m
 };

@@ -353,6 +353,43 @@ TEST_CASE("regress: no false alarm on fresh seeds; a return drop and a cost rise
   CHECK(regress(campaign(6, 8, 2), ref, opts(0.1, 0.1)).missing.empty());
 }
 
+TEST_CASE("regress: two-sided, a move either way is flagged and its direction said") {
+  const auto ref = campaign(1, 8, 2);
+  RegressOptions both = opts(0.1, 0.1);
+  both.two_sided = true;
+  // x's return up 30 % (normalised 0.8 -> 1.04), disjoint seeds: one-sided it is no regression
+  // (p near 1), two-sided it is a change in the better direction
+  const auto up = campaign(3, 10.4, 2, 100);
+  const RegressLine one = line_of(regress(up, ref, opts(0.1, 0.1)), "x");
+  const RegressResult two_r = regress(up, ref, both);
+  const RegressLine two = line_of(two_r, "x");
+  CHECK(one.ret.p > 0.99);
+  CHECK_FALSE(one.ret.flagged);
+  CHECK(two.ret.flagged);
+  CHECK_FALSE(two.ret.worse);
+  CHECK(two_r.failed);
+  CHECK_FALSE(two_r.regressed);
+  // by hand: p = 2 P(T > (diff - tol) / se), the bounds at Holm's first level over two tails
+  CHECK(two.ret.p == doctest::Approx(2 * t_upper((two.ret.diff - 0.1) / two.ret.se, two.ret.df)));
+  const double q = t_quantile(1 - 0.0125 / 2, two.ret.df);
+  CHECK(two.ret.hi - two.ret.diff == doctest::Approx(q * two.ret.se));
+  // a drop: the same direction one-sided and two-sided, p doubled
+  const auto down = campaign(3, 5.6, 2, 100);
+  const RegressLine d1 = line_of(regress(down, ref, opts(0.1, 0.1)), "x"), d2 = line_of(regress(down, ref, both), "x");
+  CHECK(d2.ret.worse);
+  CHECK(d2.ret.p == doctest::Approx(2 * d1.ret.p));
+  CHECK(regress(down, ref, both).regressed);
+  // a cost drop two-sided: flagged, the better direction; no move: p 1 both ways
+  CHECK_FALSE(line_of(regress(campaign(4, 8, 0.8, 100), ref, both), "x").cost.worse);
+  CHECK(line_of(regress(campaign(4, 8, 0.8, 100), ref, both), "x").cost.flagged);
+  CHECK(line_of(regress(ref, ref, both), "x").cost.p == 1);
+  // the power two-sided: the quantile at alpha / 2m
+  const RegressLine self = line_of(regress(ref, ref, both), "x"), self1 = line_of(regress(ref, ref, opts(0.1, 0.1)), "x");
+  const double se0 = (self1.cost.mde - 0.1) / (t_quantile(1 - 0.0125, 36) + t_quantile(0.8, 36));
+  CHECK(self.cost.mde > self1.cost.mde);
+  CHECK(self.cost.mde - 0.1 == doctest::Approx((t_quantile(1 - 0.0125 / 2, 36) + t_quantile(0.8, 36)) * se0).epsilon(0.01));
+}
+
 TEST_CASE("regress: a campaign of some algorithms decides as the full one with the others unchanged") {
   // the reference: ppo and x (campaign()), the campaign: x alone with its cost raised, or x with
   // the reference's own ppo scores beside it (p = 1 for them): the same Holm family (m = 4), the
