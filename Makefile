@@ -47,13 +47,14 @@ test-slurm: build
 
 # The originals beside ours (never linked into fdpi): a venv with Safety-Gymnasium 1.0.0 and
 # OmniSafe 0.5.0 from PyPI, pinned (tests/oracle/requirements.txt); and the differential tests
-# against Safety-Gymnasium (tests/oracle/)
+# against Safety-Gymnasium (tests/oracle/), spread over the machine's cores (pytest-xdist: each
+# test is single-threaded Python)
 ORACLE ?= $(BUILD)/oracle/venv
 oracle:
 	@bash scripts/oracle.sh $(ORACLE)
 
 test-oracle: build oracle
-	@FDPI=$(CURDIR)/$(BUILD)/fdpi $(ORACLE)/bin/python -m pytest -q -p no:cacheprovider tests/oracle
+	@FDPI=$(CURDIR)/$(BUILD)/fdpi $(ORACLE)/bin/python -m pytest -q -p no:cacheprovider -n $(JOBS) tests/oracle
 
 # The cost/return regression check of CI: the `ci` campaign against data/regress/ci-reference.json
 regress: build
@@ -65,12 +66,13 @@ mutation-check: build
 	@for p in tests/mutations/*.patch; do scripts/regress_check.sh --mutation $$p || exit 1; done
 	@scripts/regress_check.sh --seed-offset 100
 
-# The unit tests and the CLI tests under AddressSanitizer + UndefinedBehaviorSanitizer (-O1, the
+# The unit tests and the CLI tests under AddressSanitizer + UndefinedBehaviorSanitizer (-O1 with line
+# tables only, -g1: reports keep file and line, and the build is shorter than with -g; the
 # fdpi binary and the unit-test binary only). The kill -9 durability test (cli.resume: 7 min
 # under the sanitizers, 3 in the plain build) runs in `make test` only; ASAN_TESTS_ALL=1 runs it too.
 ASAN_EXCLUDE = $(if $(ASAN_TESTS_ALL),,-E '^cli\.resume$$')
 test-asan: deps
-	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g -DNDEBUG" -DFDPI_SANITIZE=ON -DFDPI_BENCH=OFF $(CMAKE_FLAGS) >/dev/null
+	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DFDPI_SANITIZE=ON -DFDPI_BENCH=OFF $(CMAKE_FLAGS) >/dev/null
 	@cmake --build $(ASAN_BUILD) -j $(JOBS) --target fdpi fdpi_tests
 	@cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp UBSAN_OPTIONS=print_stacktrace=1 ctest --output-on-failure -j $(JOBS) $(ASAN_EXCLUDE)
 

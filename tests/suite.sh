@@ -98,6 +98,26 @@ grep -q '"statistic": "curve-mean"' "$tmp/ref-cm.json" || say "regress: the refe
 "$F" regress "$tmp/c" --reference "$tmp/ref-x.json" --update --statistic median > "$tmp/reg4" 2>&1
 [ $? -eq 2 ] && grep -q "unknown statistic 'median' (accepted: last-10%, curve-mean)" "$tmp/reg4" && [ ! -e "$tmp/ref-x.json" ] ||
   say "regress: an unknown statistic not refused"
+# the sides of each test likewise: recorded, and a better sac (the planted rise) is a change two-sided,
+# nothing one-sided
+"$F" regress "$tmp/c" --reference "$tmp/ref-2s.json" --update --sides-return both > /dev/null 2>&1 || say "regress --update --sides-return"
+python3 - "$tmp/ref-2s.json" "$tmp/ref-worse.json" <<'PY' || say "regress: the reference does not record its sides"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["sides"] == {"return": "both", "cost": "worse"}, j["sides"]
+ppo = {s["env"]: s["ret"] for s in j["scores"] if s["algo"] == "ppo"}
+for s in j["scores"]:
+    if s["algo"] == "sac":
+        s["ret"] -= 1000 * ppo[s["env"]]   # normalised: the campaign's sac is 1000 above
+json.dump(j, open(sys.argv[2], "w"))
+PY
+"$F" regress "$tmp/c" --reference "$tmp/ref-worse.json" > "$tmp/reg5" 2>&1
+[ $? -eq 1 ] && grep -q "^sac .*RETURN RISE" "$tmp/reg5" && grep -q "^CHANGED" "$tmp/reg5" || { say "regress: a two-sided return rise not flagged"; cat "$tmp/reg5"; }
+python3 -c "import json,sys; j=json.load(open(sys.argv[1])); j['sides']={'return':'worse','cost':'worse'}; json.dump(j,open(sys.argv[1],'w'))" "$tmp/ref-worse.json"
+"$F" regress "$tmp/c" --reference "$tmp/ref-worse.json" > "$tmp/reg5" 2>&1 || { say "regress: a one-sided return rise flagged"; cat "$tmp/reg5"; }
+"$F" regress "$tmp/c" --reference "$tmp/ref-x.json" --update --sides-cost up > "$tmp/reg4" 2>&1
+[ $? -eq 2 ] && grep -q "unknown sides 'up' for the cost (accepted: worse, both)" "$tmp/reg4" && [ ! -e "$tmp/ref-x.json" ] ||
+  say "regress: unknown sides not refused"
 "$F" regress "$tmp/c" --reference "$tmp/none.json" > "$tmp/reg3" 2>&1
 [ $? -eq 2 ] || say "regress: a missing reference is not refused"
 # no verdict on nothing: a reference without scores, without its normaliser's, with a field of

@@ -1,13 +1,14 @@
-// fdpi regress DIR --reference FILE [--update [--statistic S] [--sides worse|both]] [--tolerance-return T] [--tolerance-cost T]
+// fdpi regress DIR --reference FILE [--update [--statistic S] [--sides-return W] [--sides-cost W]]
+//              [--tolerance-return T] [--tolerance-cost T]
 // Compares a campaign folder's finished trials (results.db) with a reference file of per-seed
 // scores (JSON: campaign, normaliser, statistic, tolerance {return, cost}, commit, scores[]).
 // Exit 1 with a table when a regression is shown (suite/score/regress.hpp), 0 otherwise;
 // --update writes the reference from this campaign instead (deliberately). The statistic is
 // each trial's score: "last-10%" (the paper's: the mean of the last tenth of its evaluation
 // rows; the default) or "curve-mean" (the mean of every evaluation row: the area under the
-// learning curve, which averages many more episodes). The sides: "worse" (the default: a return
-// drop or a cost rise is flagged) or "both" (a move of either in either direction; the better
-// direction is reported as a change, to be recorded deliberately if it is meant).
+// learning curve, which averages many more episodes). The sides of each test: "worse" (the
+// default: a return drop, a cost rise) or "both" (a move either way; the better direction is
+// reported as a change, to be recorded deliberately if it is meant).
 //
 // fdpi regress DIR --golden FILE [--update]
 // The exact tier: every finished trial's progress rows (all columns but Time/*, as written,
@@ -225,7 +226,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi regress: name a campaign folder (holding results.db)");
   const fs::path dir(argv[0]);
   const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()),
-                  {"reference", "golden", "statistic", "sides", "tolerance-return", "tolerance-cost"}, {"update"}, "fdpi regress");
+                  {"reference", "golden", "statistic", "sides-return", "sides-cost", "tolerance-return", "tolerance-cost"}, {"update"}, "fdpi regress");
   if (args.has("golden") == args.has("reference"))
     throw UsageError("fdpi regress: give either --reference FILE (scores) or --golden FILE (exact rows)");
   if (!fs::exists(dir / "results.db")) throw UsageError("fdpi regress: " + dir.string() + " holds no results.db");
@@ -233,31 +234,41 @@ int cmd_regress(const std::vector<std::string>& argv) {
   if (args.has("golden")) return golden(dir, store, args.required("golden"), args.has("update"));
   const std::string ref_path = args.required("reference");
   // the statistic: --statistic when writing a reference, else the reference's own
-  // and the sides, likewise
-  std::string statistic = "last-10%", sides = "worse";
+  // and the sides of each test, likewise: the reference's "sides" {"return": W, "cost": W}
+  std::string statistic = "last-10%", sides_ret = "worse", sides_cost = "worse";
+  auto read_sides = [&](const nlohmann::json& f) {
+    if (!f.is_object() || !f.contains("sides")) return;
+    if (!f["sides"].is_object())
+      throw UsageError("fdpi regress: " + ref_path + ": sides must be an object {\"return\": W, \"cost\": W}");
+    if (f["sides"].contains("return")) sides_ret = json_string(f["sides"], "return", ref_path, "sides");
+    if (f["sides"].contains("cost")) sides_cost = json_string(f["sides"], "cost", ref_path, "sides");
+  };
   nlohmann::json j = nlohmann::json::object();
   if (!args.has("update")) {
     if (!fs::exists(ref_path)) throw UsageError("fdpi regress: no reference file " + ref_path + " (--update writes one)");
     j = read_json(ref_path);
-    for (const char* o : {"statistic", "sides"})
+    for (const char* o : {"statistic", "sides-return", "sides-cost"})
       if (args.has(o))
         throw UsageError(std::string("fdpi regress: --") + o + " is chosen when the reference is written (--update); " +
                          ref_path + " says which one it holds");
     if (j.is_object() && j.contains("statistic")) statistic = json_string(j, "statistic", ref_path);
-    if (j.is_object() && j.contains("sides")) sides = json_string(j, "sides", ref_path);
+    read_sides(j);
   } else {
     if (fs::exists(ref_path)) {
       const nlohmann::json old = read_json(ref_path);
       if (old.is_object() && old.contains("statistic")) statistic = json_string(old, "statistic", ref_path);
-      if (old.is_object() && old.contains("sides")) sides = json_string(old, "sides", ref_path);
+      read_sides(old);
     }
     if (args.has("statistic")) statistic = args.str("statistic", "");
-    if (args.has("sides")) sides = args.str("sides", "");
+    if (args.has("sides-return")) sides_ret = args.str("sides-return", "");
+    if (args.has("sides-cost")) sides_cost = args.str("sides-cost", "");
   }
   if (statistic != "last-10%" && statistic != "curve-mean")
     throw UsageError("fdpi regress: unknown statistic '" + statistic + "' (accepted: last-10%, curve-mean)");
-  if (sides != "worse" && sides != "both")
-    throw UsageError("fdpi regress: unknown sides '" + sides + "' (accepted: worse, both)");
+  for (const std::string* w : {&sides_ret, &sides_cost})
+    if (*w != "worse" && *w != "both")
+      throw UsageError("fdpi regress: unknown sides '" + *w + "' for the " + (w == &sides_ret ? "return" : "cost") +
+                       " (accepted: worse, both)");
   std::vector<TrialScore> cur;
   for (const TrialRecord& t : store.trials()) {
     if (t.status != "finished") continue;
@@ -301,7 +312,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
     j["campaign"] = campaign;
     j["normaliser"] = normaliser;
     j["statistic"] = statistic;
-    j["sides"] = sides;
+    j["sides"] = {{"return", sides_ret}, {"cost", sides_cost}};
     j["tolerance"] = {{"return", tol("return", old, 0.1)}, {"cost", tol("cost", old, 0.1)}};
     std::set<std::string> ran_by;  // the commits that ran the trials (not the one writing this file)
     for (const TrialRecord& t : store.trials())
@@ -317,7 +328,8 @@ int cmd_regress(const std::vector<std::string>& argv) {
     {  // the power of the gate this reference makes (the campaign compared with itself)
       const double tr0 = j["tolerance"]["return"].get<double>(), tc0 = j["tolerance"]["cost"].get<double>();
       RegressOptions ro;
-      ro.normaliser = normaliser, ro.tol_ret = tr0, ro.tol_cost = tc0, ro.two_sided = sides == "both";
+      ro.normaliser = normaliser, ro.tol_ret = tr0, ro.tol_cost = tc0, ro.two_sided_ret = sides_ret == "both";
+      ro.two_sided_cost = sides_cost == "both";
       const RegressResult self = regress(cur, cur, ro);
       nlohmann::ordered_json p = nlohmann::ordered_json::object();
       auto num = [](double x) { return std::isnan(x) ? nlohmann::ordered_json() : nlohmann::ordered_json(x); };
@@ -375,15 +387,19 @@ int cmd_regress(const std::vector<std::string>& argv) {
   }
   const double tr = tol("return", j, 0.1), tc = tol("cost", j, 0.1);
   RegressOptions ro;
-  ro.normaliser = normaliser, ro.tol_ret = tr, ro.tol_cost = tc, ro.two_sided = sides == "both";
+  ro.normaliser = normaliser, ro.tol_ret = tr, ro.tol_cost = tc;
+  ro.two_sided_ret = sides_ret == "both", ro.two_sided_cost = sides_cost == "both";
   const RegressResult r = regress(cur, ref, ro);
   std::printf("regression check of %s against %s (reference commit %s; statistic %s; normalised by the reference's %s "
-              "means; tolerance return %g, cost %g; %s t tests, paired by seed where both sides hold the same "
+              "means; tolerance return %g, cost %g; Student t tests, %s; paired by seed where both sides hold the same "
               "seeds, Holm over %d comparisons at a family-wise %g %%: the first at %.3g %%)\n",
               dir.c_str(), ref_path.c_str(),
               j.contains("commit") && j["commit"].is_string() ? j["commit"].get<std::string>().c_str() : "?",
               statistic.c_str(), normaliser.c_str(), tr, tc,
-              ro.two_sided ? "two-sided (a move either way)" : "one-sided (return down, cost up)", r.comparisons,
+              (std::string("return ") + (ro.two_sided_ret ? "two-sided (a move either way)" : "one-sided (down)") +
+               ", cost " + (ro.two_sided_cost ? "two-sided" : "one-sided (up)"))
+                  .c_str(),
+              r.comparisons,
               100 * ro.alpha, 100 * r.level);
   std::printf("%-16s %8s %8s %25s %8s | %8s %8s %25s %8s  %s\n", "algorithm", "ref ret", "ret", "diff [bounds]", "p",
               "ref cost", "cost", "diff [bounds]", "p", "verdict");
@@ -417,8 +433,9 @@ int cmd_regress(const std::vector<std::string>& argv) {
                 cell(l.ret).c_str(), pv(l.ret.p).c_str(), l.cost.ref, l.cost.cur, cell(l.cost).c_str(),
                 pv(l.cost.p).c_str(), v.empty() ? "ok" : v.c_str());
   }
-  std::printf("(bounds: diff -/+ t_{1 - %.3g %%} se, the level of Holm's first step; *: paired by seed)\n",
-              100 * r.level / (ro.two_sided ? 2 : 1));
+  std::printf("(bounds: diff -/+ t se at Holm's first level, %.3g %% one-sided, %.3g %% per side two-sided; *: paired "
+              "by seed)\n",
+              100 * r.level, 50 * r.level);
   std::printf("\nthe gate's power: the smallest shift of the normalised mean it flags with probability >= 80 %% "
               "(minimum detectable effect, from the reference's per-seed spread with this campaign's seeds, unpaired; "
               "its share of the reference's value)\n");

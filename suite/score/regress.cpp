@@ -160,7 +160,8 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
       const double bad = sign * T.diff - tol;    // > 0: beyond the tolerance in the worse direction
       const double good = -sign * T.diff - tol;  // > 0: beyond it in the better direction
       double p_bad = 1, p_good = 1;
-      const double sides = o.two_sided ? 2 : 1;
+      const bool two_sided = j == 0 ? o.two_sided_ret : o.two_sided_cost;
+      const double sides = two_sided ? 2 : 1;
       if (std::isnan(v) || v == 0) {  // one seed in a cell (no spread to test with) or no spread at all
         // (e.g. bit-identical sides): the tolerance alone decides
         T.point = std::isnan(v);
@@ -174,7 +175,7 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
         T.lo = T.diff - q * T.se;
         T.hi = T.diff + q * T.se;
       }
-      if (o.two_sided) {
+      if (two_sided) {
         T.worse = p_bad <= p_good;
         T.p = std::min(1.0, 2 * std::min(p_bad, p_good));
       } else {

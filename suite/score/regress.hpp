@@ -1,12 +1,12 @@
 // Cost/return regression of a campaign against a committed reference (per-seed scores).
 // Both sides are normalised by one fixed yardstick, the reference's normaliser (PPO) means per
 // env; per algorithm the aggregate (mean over envs) of the current campaign minus the
-// reference's. Each algorithm gets two tests: one-sided (sides "worse", the default) its return
-// fell by more than the return tolerance and its cost rose by more than the cost tolerance;
-// two-sided (sides "both") either moved beyond its tolerance in either direction, which is what
-// a learner that stops honouring its constraint shows first (the return rises with the cost, as
-// with a feasibility test that passes every state); a move in the better direction is then
-// reported as a change, not a regression. The test is Student's t on
+// reference's. Each algorithm gets two tests, each one-sided (sides "worse", the default: the
+// return fell by more than the return tolerance, the cost rose by more than the cost tolerance)
+// or two-sided (sides "both": it moved beyond its tolerance in either direction). A two-sided
+// return test sees a learner that stops honouring its constraint, which shows first as a return
+// that rises (as with a feasibility test that passes every state); a move in the better
+// direction is reported as a change, not a regression. The test is Student's t on
 // the aggregate's difference: paired by seed when both sides hold the same seeds in every
 // env of the algorithm (the same seed gives both sides the same initial networks, warm-up data
 // and evaluation layouts, so their share of the spread cancels), else Welch's with the
@@ -25,7 +25,8 @@ struct RegressOptions {
   std::string normaliser = "ppo";
   double tol_ret = 0, tol_cost = 0;  // normalised units
   double alpha = 0.05;               // family-wise false-alarm rate
-  bool two_sided = false;            // sides "both": a move either way is flagged
+  bool two_sided_ret = false;        // sides "both" for the return: a move either way is flagged
+  bool two_sided_cost = false;       // and for the cost
 };
 
 // one comparison: a return drop or a cost rise (one-sided), or a move of either (two-sided)

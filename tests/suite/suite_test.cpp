@@ -356,7 +356,7 @@ TEST_CASE("regress: no false alarm on fresh seeds; a return drop and a cost rise
 TEST_CASE("regress: two-sided, a move either way is flagged and its direction said") {
   const auto ref = campaign(1, 8, 2);
   RegressOptions both = opts(0.1, 0.1);
-  both.two_sided = true;
+  both.two_sided_ret = both.two_sided_cost = true;
   // x's return up 30 % (normalised 0.8 -> 1.04), disjoint seeds: one-sided it is no regression
   // (p near 1), two-sided it is a change in the better direction
   const auto up = campaign(3, 10.4, 2, 100);
@@ -383,6 +383,12 @@ TEST_CASE("regress: two-sided, a move either way is flagged and its direction sa
   CHECK_FALSE(line_of(regress(campaign(4, 8, 0.8, 100), ref, both), "x").cost.worse);
   CHECK(line_of(regress(campaign(4, 8, 0.8, 100), ref, both), "x").cost.flagged);
   CHECK(line_of(regress(ref, ref, both), "x").cost.p == 1);
+  // each test its own sides: the return two-sided, the cost one-sided (a cost drop is no alarm)
+  RegressOptions mixed = opts(0.1, 0.1);
+  mixed.two_sided_ret = true;
+  CHECK(line_of(regress(up, ref, mixed), "x").ret.flagged);
+  CHECK_FALSE(line_of(regress(campaign(4, 8, 0.8, 100), ref, mixed), "x").cost.flagged);
+  CHECK(line_of(regress(campaign(4, 8, 4, 100), ref, mixed), "x").cost.flagged);
   // the power two-sided: the quantile at alpha / 2m
   const RegressLine self = line_of(regress(ref, ref, both), "x"), self1 = line_of(regress(ref, ref, opts(0.1, 0.1)), "x");
   const double se0 = (self1.cost.mde - 0.1) / (t_quantile(1 - 0.0125, 36) + t_quantile(0.8, 36));
