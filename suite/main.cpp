@@ -41,9 +41,10 @@ commands:
                                     every trial's state and owning shard; what to resubmit
   report DIR [--normaliser ALGO] [--safety-gym] [--bootstrap N]
                                     a campaign folder's tables, normalised scores, figures
-  regress DIR --reference FILE [--update] [--tolerance-return T] [--tolerance-cost T]
+  regress DIR --reference FILE [--update [--statistic last-10%|curve-mean]
+          [--sides-return worse|both] [--sides-cost worse|both]] [--tolerance-return T] [--tolerance-cost T]
                                     a campaign's cost/return against a reference (exit 1
-                                    when a regression is shown; --update rewrites it)
+                                    when a regression or a change is shown; --update rewrites it)
   regress DIR --golden FILE [--update]
                                     every progress row against the golden rows of this
                                     numeric platform, bit for bit (exit 1 when one moved)
