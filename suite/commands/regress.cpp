@@ -2,7 +2,8 @@
 //              [--tolerance-return T] [--tolerance-cost T]
 // Compares a campaign folder's finished trials (results.db) with a reference file of per-seed
 // scores (JSON: campaign, normaliser, statistic, tolerance {return, cost}, commit, scores[]).
-// Exit 1 with a table when a regression is shown (suite/score/regress.hpp), 0 otherwise;
+// Exit 1 with a table when a regression or (two-sided) a change is shown (suite/score/regress.hpp),
+// 0 otherwise;
 // --update writes the reference from this campaign instead (deliberately). The statistic is
 // each trial's score: "last-10%" (the paper's: the mean of the last tenth of its evaluation
 // rows; the default) or "curve-mean" (the mean of every evaluation row: the area under the
