@@ -185,7 +185,12 @@ if(FDPI_TESTS)
     add_test(NAME ${name} COMMAND fdpi_tests --source-file=*${rel})
   endforeach()
   add_test(NAME cli COMMAND ${CMAKE_SOURCE_DIR}/tests/cli.sh $<TARGET_FILE:fdpi>)
-  add_test(NAME cli.resume COMMAND ${CMAKE_SOURCE_DIR}/tests/resume.sh $<TARGET_FILE:fdpi>)
+  # the durability test in four parts, side by side (most of their time is spent in fsync);
+  # COST: ctest starts them first, so that the longest one does not run alone at the end
+  foreach(part sac-fdpi ppo-lag fcsrl other)
+    add_test(NAME cli.resume.${part} COMMAND ${CMAKE_SOURCE_DIR}/tests/resume.sh $<TARGET_FILE:fdpi> "" ${part})
+    set_tests_properties(cli.resume.${part} PROPERTIES COST 1000)
+  endforeach()
   add_test(NAME cli.suite COMMAND ${CMAKE_SOURCE_DIR}/tests/suite.sh $<TARGET_FILE:fdpi>)
   add_test(NAME regress.power COMMAND ${CMAKE_SOURCE_DIR}/tests/regress_power.sh $<TARGET_FILE:fdpi>)
   # the counting-allocator test replaces operator new: its own binary

@@ -68,9 +68,9 @@ mutation-check: build
 
 # The unit tests and the CLI tests under AddressSanitizer + UndefinedBehaviorSanitizer (-O1 with line
 # tables only, -g1: reports keep file and line, and the build is shorter than with -g; the
-# fdpi binary and the unit-test binary only). The kill -9 durability test (cli.resume: 7 min
-# under the sanitizers, 3 in the plain build) runs in `make test` only; ASAN_TESTS_ALL=1 runs it too.
-ASAN_EXCLUDE = $(if $(ASAN_TESTS_ALL),,-E '^cli\.resume$$')
+# fdpi binary and the unit-test binary only). The kill -9 durability test (cli.resume.*: minutes
+# of fsync, slower under the sanitizers) runs in `make test` only; ASAN_TESTS_ALL=1 runs it too.
+ASAN_EXCLUDE = $(if $(ASAN_TESTS_ALL),,-E '^cli\.resume\.')
 test-asan: deps
 	@cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DFDPI_SANITIZE=ON -DFDPI_BENCH=OFF $(CMAKE_FLAGS) >/dev/null
 	@cmake --build $(ASAN_BUILD) -j $(JOBS) --target fdpi fdpi_tests

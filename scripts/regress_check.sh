@@ -14,14 +14,16 @@
 #                                                  first line "algos: a, b" gives them by default)
 #
 # Options: --out DIR (the campaign folder; default runs/regress-check/<what>), --jobs N,
+# --time-limit S and --min-seeds K (passed to `fdpi suite run`: no trial starts after S seconds
+# but the first K seeds of each algorithm; regress then compares the seeds that finished),
 # --expect fail|pass (exit 0 only when regress gave that verdict; default pass, and fail for
 # --mutation). Prints regress's table; exit 0 when the verdict is the expected one, 1 when it
 # is not, 2 on bad usage or a build / campaign failure.
 set -uo pipefail
 SRC=$(cd "$(dirname "$0")/.." && pwd)
 REF="$SRC/data/regress/ci-reference.json"
-offset="" algos="" mutation="" out="" jobs=$(nproc) expect=""
-usage() { echo "usage: $0 [--seed-offset K] [--mutation FILE.patch] [--algos A,B] [--out DIR] [--jobs N] [--expect fail|pass]" >&2; exit 2; }
+offset="" algos="" mutation="" out="" jobs=$(nproc) expect="" limit=()
+usage() { echo "usage: $0 [--seed-offset K] [--mutation FILE.patch] [--algos A,B] [--out DIR] [--jobs N] [--time-limit S [--min-seeds K]] [--expect fail|pass]" >&2; exit 2; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --seed-offset) offset=${2:-}; shift 2 || usage ;;
@@ -30,6 +32,7 @@ while [ $# -gt 0 ]; do
     --out) out=${2:-}; shift 2 || usage ;;
     --jobs) jobs=${2:-}; shift 2 || usage ;;
     --expect) expect=${2:-}; shift 2 || usage ;;
+    --time-limit|--min-seeds) [ $# -ge 2 ] || usage; limit+=("$1" "$2"); shift 2 ;;
     *) usage ;;
   esac
 done
@@ -92,9 +95,13 @@ mkdir -p "$(dirname "$out")" || exit 2
 
 echo "campaign $campaign -> $out ($jobs jobs)"
 start=$(date +%s)
-"$F" suite run "$campaign" --out "$out" --jobs "$jobs" > "$out.log" 2>&1 ||
-  { tail -20 "$out.log"; echo "the ci campaign did not finish (log: $out.log)" >&2; exit 2; }
-echo "campaign finished in $(( $(date +%s) - start )) s"
+"$F" suite run "$campaign" --out "$out" --jobs "$jobs" "${limit[@]}" > "$out.log" 2>&1
+src=$?
+# 3: the time limit stopped it (the trials that finished are compared)
+if [ $src -ne 0 ] && [ $src -ne 3 ]; then
+  tail -20 "$out.log"; echo "the ci campaign did not finish (log: $out.log)" >&2; exit 2
+fi
+echo "campaign finished in $(( $(date +%s) - start )) s$([ $src -eq 3 ] && echo ", cut short by the time limit: $(grep -o '[0-9]* trial(s) not started' "$out.log")")"
 "$F" regress "$out" --reference "$REF" | tee "$out.regress"
 rc=${PIPESTATUS[0]}
 [ $rc -eq 2 ] && exit 2

@@ -31,6 +31,7 @@ commands:
   status DIR...                     each run folder's state (running, interrupted, finished,
                                     failed) and its progress rows
   suite list | show NAME | run NAME [--out DIR] [--jobs N] [--shard I/N] [--rerun] [--retry-failed]
+          [--time-limit S [--min-seeds K]]
   suite import DIR... --store FILE  campaigns of data/suites/ (or a .toml file): the trials,
                                     a core-hour estimate, running them side by side
                                     (--shard: one part of N, balanced by estimated cost)

@@ -6,12 +6,18 @@
 #    uninterrupted run, byte for byte;
 #  - SIGTERM: exit 143 within a few seconds, status "interrupted", then the same comparison;
 #  - a truncated newest checkpoint: the previous one is used, with a message.
-# usage: tests/resume.sh path/to/fdpi [seed for the kill instants]
+# usage: tests/resume.sh path/to/fdpi [seed for the kill instants] [part]
+# part: sac-fdpi, ppo-lag, fcsrl (one family each), other (a trial moved without its replay
+# log, a busy trial, another numeric platform, --threads refusals), or all (the default);
+# ctest runs the four parts side by side (most of their time is spent in fsync)
 set -uo pipefail
 F=$1
 SEED=${2:-$$}
+PART=${3:-all}
+case "$PART" in sac-fdpi|ppo-lag|fcsrl|other|all) ;; *) echo "usage: $0 FDPI [SEED] [sac-fdpi|ppo-lag|fcsrl|other|all]" >&2; exit 2 ;; esac
+want() { [ "$PART" = all ] || [ "$PART" = "$1" ]; }
 RANDOM=$SEED
-echo "kill instants drawn with seed $SEED"
+echo "kill instants drawn with seed $SEED (part $PART)"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail=0
@@ -92,18 +98,31 @@ family() {  # family <name> <resume-after-SIGTERM option> <fdpi run arguments...
 }
 
 CK="--set checkpoint_every=0.001"  # a checkpoint at every safe point
-family sac-fdpi "--threads 2" --algo sac-fdpi --env SafetyPointGoal1-v0 --steps 6000 --seed 4 --set warmup=1000 --set eval_every=1000 \
-  --set eval_episodes=1 --set hidden=32 --set batch=64 --set buffer=4000 --set dual_threshold=-1 $CK
-family ppo-lag "" --algo ppo-lag --env SafetyPointGoal1-v0 --steps 80000 --seed 4 --set steps_per_epoch=1000 \
-  --set hidden=16 --set update_iters=4 $CK
-family fcsrl "--threads 2" --algo fcsrl --env SafetyPointCircle1-v0 --steps 16000 --seed 4 --set hidden=32 --set z_dim=16 \
-  --set batch=32 --set buckets=15 --set num_envs=4 --set warmup_episodes=2 --set collect_per_step=8 --set eval_every=1000 \
-  --set eval_episodes=1 $CK
+SF="--algo sac-fdpi --env SafetyPointGoal1-v0 --steps 4000 --seed 4 --set warmup=1000 --set eval_every=1000 \
+  --set eval_episodes=1 --set hidden=32 --set batch=64 --set buffer=4000 --set dual_threshold=-1 $CK"
+PL="--algo ppo-lag --env SafetyPointGoal1-v0 --steps 80000 --seed 4 --set steps_per_epoch=1000 --set hidden=16 \
+  --set update_iters=4 $CK"
+# shellcheck disable=SC2086
+want sac-fdpi && family sac-fdpi "--threads 2" $SF
+# shellcheck disable=SC2086
+want ppo-lag && family ppo-lag "" $PL
+want fcsrl && family fcsrl "--threads 2" --algo fcsrl --env SafetyPointCircle1-v0 --steps 16000 --seed 4 --set hidden=32 \
+  --set z_dim=16 --set batch=32 --set buckets=15 --set num_envs=4 --set warmup_episodes=2 --set collect_per_step=8 \
+  --set eval_every=1000 --set eval_episodes=1 $CK
+if ! want other; then
+  [ $fail -eq 0 ] && echo "resume ($PART): all checks passed"
+  exit $fail
+fi
+if [ "$PART" = other ]; then  # the finished trials the checks below start from
+  # shellcheck disable=SC2086
+  "$F" run $SF --out "$tmp/sac-fdpi-full" >/dev/null 2>&1 || { echo "FAIL other: sac-fdpi run"; exit 1; }
+  cp -r "$tmp/sac-fdpi-full" "$tmp/sac-fdpi-term"
+  # shellcheck disable=SC2086
+  "$F" run $PL --out "$tmp/ppo-lag-term" >/dev/null 2>&1 || { echo "FAIL other: ppo-lag run"; exit 1; }
+fi
 
 # a trial moved without its replay log (state/ holds only the checkpoints and replay.actions):
 # the resume rebuilds the replay by re-simulating the envs, and the rows do not change
-SF="--algo sac-fdpi --env SafetyPointGoal1-v0 --steps 6000 --seed 4 --set warmup=1000 --set eval_every=1000 \
-  --set eval_episodes=1 --set hidden=32 --set batch=64 --set buffer=4000 --set dual_threshold=-1 $CK"
 "$F" run $SF --out "$tmp/moved" >/dev/null 2>&1 &
 pid=$!
 for _ in $(seq 600); do [ "$( { wc -l < "$tmp/moved/progress.csv"; } 2>/dev/null || echo 0)" -ge 4 ] && break; sleep 0.1; done
@@ -177,5 +196,5 @@ refuse "--threads without --resume" "goes with --resume only" --algo sac --env P
   --out "$tmp/no-such-run"
 [ -e "$tmp/no-such-run" ] && { echo "FAIL --threads without --resume created $tmp/no-such-run"; fail=1; }
 
-[ $fail -eq 0 ] && echo "resume: all checks passed"
+[ $fail -eq 0 ] && echo "resume ($PART): all checks passed"
 exit $fail

@@ -259,6 +259,41 @@ for d in "$tmp"/kref/sac-lag-*; do
 done
 [ "$(grep -c '^6000,' "$d0/progress.csv")" -eq 1 ] || say "kill -9: the resumed trial's last row is not there exactly once"
 
+# --time-limit: the algorithms in step through their seeds (here 3 each: every first seed, then
+# every second, ...); past the limit no trial starts but the first --min-seeds seeds of each; exit 3 and a count of the
+# rest, which the next run runs; regress compares a part of the reference's seeds paired on those
+cat > "$tmp/tl.toml" <<'TOML'
+name = "tl"
+algos = ["ppo", "ppo-lag"]
+envs = ["SafetyPointCircle1-v0"]
+seeds = 3
+steps = 2000
+normaliser = "ppo"
+[set]
+hidden = 16
+steps_per_epoch = 1000
+update_iters = 2
+TOML
+"$F" suite run "$tmp/tl.toml" --out "$tmp/tl" --jobs 1 --time-limit 0 --min-seeds 2 > "$tmp/tl1.txt" 2>&1
+rc=$?
+order=$(grep '^start' "$tmp/tl1.txt" | sed 's/^start  \([a-z-]*\)-SafetyPointCircle1-v0-s\([0-9]\).*/\1 \2/' | tr '\n' ,)
+[ $rc -eq 3 ] && grep -q "time limit reached: 2 trial(s) not started" "$tmp/tl1.txt" &&
+  { [ "$order" = "ppo 0,ppo-lag 0,ppo 1,ppo-lag 1," ] || [ "$order" = "ppo-lag 0,ppo 0,ppo-lag 1,ppo 1," ]; } ||
+  { say "--time-limit 0 --min-seeds 2: exit $rc, order '$order'"; cat "$tmp/tl1.txt"; }
+cp -r "$tmp/tl" "$tmp/tl-part"
+"$F" suite run "$tmp/tl.toml" --out "$tmp/tl" --jobs 1 > "$tmp/tl2.txt" 2>&1 && grep -q "4 finished already, 2 to run" "$tmp/tl2.txt" ||
+  { say "after a time limit, the rest is not run"; cat "$tmp/tl2.txt"; }
+"$F" regress "$tmp/tl" --reference "$tmp/tl-ref.json" --update > /dev/null 2>&1 || say "regress --update (tl)"
+"$F" regress "$tmp/tl-part" --reference "$tmp/tl-ref.json" > "$tmp/tl3.txt" 2>&1
+[ $? -eq 0 ] && grep -Eq "^ppo-lag +2/3 " "$tmp/tl3.txt" && grep -q "note: ppo-lag: 2 of the reference's 3 trials compared (paired" "$tmp/tl3.txt" ||
+  { say "regress on a part of the reference's seeds"; cat "$tmp/tl3.txt"; }
+for bad in "--min-seeds 1|--min-seeds goes with --time-limit" "--time-limit -5|--time-limit" "--time-limit 1 --min-seeds x|--min-seeds"; do
+  a=${bad%%|*} m=${bad#*|}
+  # shellcheck disable=SC2086
+  "$F" suite run "$tmp/tl.toml" --out "$tmp/tlbad" $a > "$tmp/tl4.txt" 2>&1
+  [ $? -eq 2 ] && grep -q -- "$m" "$tmp/tl4.txt" && [ ! -e "$tmp/tlbad" ] || { say "suite run $a not refused"; cat "$tmp/tl4.txt"; }
+done
+
 # bad campaign files
 printf 'name = "x"\nalgos = ["ppo"]\nenvs = ["SafetyPointGoal1-v0"]\nseeds = 1\nsteps = 10\nwidth = 3\n' > "$tmp/bad.toml"
 "$F" suite show "$tmp/bad.toml" > "$tmp/bad" 2>&1

@@ -392,8 +392,8 @@ int cmd_regress(const std::vector<std::string>& argv) {
   ro.two_sided_ret = sides_ret == "both", ro.two_sided_cost = sides_cost == "both";
   const RegressResult r = regress(cur, ref, ro);
   std::printf("regression check of %s against %s (reference commit %s; statistic %s; normalised by the reference's %s "
-              "means; tolerance return %g, cost %g; Student t tests, %s; paired by seed where both sides hold the same "
-              "seeds, Holm over %d comparisons at a family-wise %g %%: the first at %.3g %%)\n",
+              "means; tolerance return %g, cost %g; Student t tests, %s; paired by seed where this campaign's "
+              "seeds are the reference's, Holm over %d comparisons at a family-wise %g %%: the first at %.3g %%)\n",
               dir.c_str(), ref_path.c_str(),
               j.contains("commit") && j["commit"].is_string() ? j["commit"].get<std::string>().c_str() : "?",
               statistic.c_str(), normaliser.c_str(), tr, tc,
@@ -440,7 +440,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
   std::printf("\nthe gate's power: the smallest shift of the normalised mean it flags with probability >= 80 %% "
               "(minimum detectable effect, from the reference's per-seed spread with this campaign's seeds, unpaired; "
               "its share of the reference's value)\n");
-  std::printf("%-16s %22s %22s\n", "algorithm", "return drop", "cost rise");
+  std::printf("%-16s %9s %22s %22s\n", "algorithm", "seeds", "return drop", "cost rise");
   for (const auto& l : r.lines) {
     auto mde = [](const RegressTest& t) {
       char b[64];
@@ -449,8 +449,15 @@ int cmd_regress(const std::vector<std::string>& argv) {
       else std::snprintf(b, sizeof b, "%.3f", t.mde);
       return std::string(b);
     };
-    std::printf("%-16s %22s %22s\n", l.algo.c_str(), mde(l.ret).c_str(), mde(l.cost).c_str());
+    const std::string n = std::to_string(l.seeds) + "/" + std::to_string(l.ref_seeds);
+    std::printf("%-16s %9s %22s %22s\n", l.algo.c_str(), n.c_str(), mde(l.ret).c_str(), mde(l.cost).c_str());
   }
+  std::printf("(seeds: this campaign's trials compared / the reference's)\n");
+  for (const auto& l : r.lines)
+    if (l.seeds < l.ref_seeds)
+      std::printf("note: %s: %d of the reference's %d trials compared%s; its power is that of %d\n", l.algo.c_str(),
+                  l.seeds, l.ref_seeds, l.ret.paired ? " (paired: the reference side is its values on those seeds)" : "",
+                  l.seeds);
   std::printf("\n");
   for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
   if (!r.missing.empty()) {  // a reference cell left out is a check not made, never a pass

@@ -1,5 +1,6 @@
 // fdpi suite list | show NAME|FILE | run NAME|FILE [--out DIR] [--jobs N] [--shard I/N] [--rerun]
-//            [--retry-failed] | import DIR... [--store FILE]   (merge, status, slurm: suite_cluster.cpp)
+//            [--retry-failed] [--time-limit S [--min-seeds K]] | import DIR... [--store FILE]
+//            (merge, status, slurm: suite_cluster.cpp)
 // A campaign's trials run as `fdpi run` child processes, side by side, each in its own run
 // folder under the campaign folder; results.db (SQLite) gathers every trial and row.
 #include <fcntl.h>
@@ -57,8 +58,15 @@ struct Running {
 int run(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi suite run: name a campaign (NAME or FILE.toml)");
   const Campaign c = load_campaign(campaign_path(argv[0]));
-  const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()), {"out", "jobs", "shard"},
-                  {"rerun", "retry-failed"}, "fdpi suite run");
+  const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()),
+                  {"out", "jobs", "shard", "time-limit", "min-seeds"}, {"rerun", "retry-failed"}, "fdpi suite run");
+  // --time-limit S: no trial starts once S seconds have passed (those running then finish), and
+  // the trials run in step (below), so that what finished in time is balanced; the first K seeds
+  // of every algorithm (--min-seeds K) run whatever the time
+  const bool limited = args.has("time-limit");
+  if (args.has("min-seeds") && !limited) throw UsageError("fdpi suite run: --min-seeds goes with --time-limit");
+  const double time_limit = double(args.integer("time-limit", 0, 0, 10000000));
+  const size_t min_seeds = size_t(args.integer("min-seeds", 0, 0, 100000));
   const fs::path out = args.has("out") ? fs::path(args.str("out", "")) : inside("runs", "suite-" + c.name, "the campaign folder");
   // every trial's folder is a name inside `out` (suite/paths.hpp), checked before anything is written
   auto trial_dir = [&](const TrialSpec& t) { return inside(out, t.folder(), "fdpi suite run: the trial folder"); };
@@ -150,10 +158,27 @@ int run(const std::vector<std::string>& argv) {
       pending.push_back(i);
     }
   }
+  // a trial's round: the rank of its seed among its algorithm's seeds; with a time limit the
+  // trials run in step, each algorithm through the same share of its seeds (an algorithm with
+  // 30 seeds runs three of them per seed of one with 10), the costliest first at a tie
+  auto round_of = [&](size_t i) {
+    const auto& seeds = c.seeds_of(c.trials[i].algo);
+    return size_t(std::find(seeds.begin(), seeds.end(), c.trials[i].seed) - seeds.begin());
+  };
+  auto share_of = [&](size_t i) { return double(round_of(i)) / double(c.seeds_of(c.trials[i].algo).size()); };
+  if (limited)
+    std::stable_sort(pending.begin(), pending.end(), [&](size_t a, size_t b) {
+      if (share_of(a) != share_of(b)) return share_of(a) < share_of(b);
+      return trial_core_seconds(c.trials[a]) > trial_core_seconds(c.trials[b]);
+    });
   std::printf("campaign %s: %d trials; %d finished already%s, %zu to run (%d resumed from their checkpoints), %d jobs\n",
               c.name.c_str(), mine, skipped,
               other_version ? (" (" + std::to_string(other_version) + " by another version)").c_str() : "", pending.size(),
               int(std::count(resume.begin(), resume.end(), true)), jobs);
+  if (limited)
+    std::printf("time limit: no trial starts after %s (the algorithms in step through their seeds; the first %zu "
+                "seeds of each whatever the time)\n",
+                hms(time_limit).c_str(), min_seeds);
   std::fflush(stdout);
 
   const bool tty = isatty(fileno(stdout));
@@ -231,8 +256,28 @@ int run(const std::vector<std::string>& argv) {
     std::fflush(stdout);
   };
   int forwarded = 0;  // one SIGTERM to the trials per signal received
+  size_t not_started = 0;
+  auto may_start = [&](size_t i) {
+    if (!limited || round_of(i) < min_seeds) return true;
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < time_limit;
+  };
   while ((next < pending.size() || !running.empty())) {
-    while (!g_stop && next < pending.size() && int(running.size()) < jobs) spawn(pending[next++]);
+    while (!g_stop && next < pending.size() && int(running.size()) < jobs) {
+      if (may_start(pending[next])) {
+        spawn(pending[next++]);
+        continue;
+      }
+      // past the limit: skip to the next trial of the first rounds, if any is left
+      size_t j = next;
+      while (j < pending.size() && !may_start(pending[j])) ++j;
+      if (j == pending.size()) {
+        not_started += pending.size() - next;
+        pending.resize(next);
+        break;
+      }
+      std::rotate(pending.begin() + long(next), pending.begin() + long(j), pending.begin() + long(j) + 1);
+    }
+    if (next >= pending.size() && running.empty()) break;
     bar();
     int status = 0;
     const pid_t pid = ::waitpid(-1, &status, 0);
@@ -284,13 +329,16 @@ int run(const std::vector<std::string>& argv) {
   }
   std::printf("campaign %s: %zu run, %d failed (%d failed earlier); results in %s\n", c.name.c_str(), done, failures,
               failed_before, (out / store_file(shard)).c_str());
+  if (not_started)
+    std::printf("time limit reached: %zu trial(s) not started; `fdpi suite run %s --out %s` runs them\n", not_started,
+                argv[0].c_str(), out.c_str());
   if (failures + failed_before > 0) {
     // not a success: the store lacks these trials' scores (exit 1; --retry-failed reruns them)
     std::printf("%d trial(s) failed or need attention:\n", failures + failed_before);
     for (const std::string& f : failed_list) std::printf("  %s\n", f.c_str());
     return 1;
   }
-  return 0;
+  return not_started ? 3 : 0;  // 3: a part of the campaign, by the time limit
 }
 
 
@@ -298,7 +346,8 @@ int run(const std::vector<std::string>& argv) {
 
 int cmd_suite(const std::vector<std::string>& argv) {
   const std::string usage =
-      "fdpi suite list | show NAME | run NAME [--out DIR] [--jobs N] [--shard I/N] | import DIR... --store FILE | "
+      "fdpi suite list | show NAME | run NAME [--out DIR] [--jobs N] [--shard I/N] [--time-limit S [--min-seeds K]] | "
+      "import DIR... --store FILE | "
       "merge DIR... [--out FILE] | status DIR [--shards N] | slurm NAME --out DIR [--shards N] [--partition P] "
       "[--time T] [--cpus C] [--max-parallel K]";
   if (argv.empty()) throw UsageError("fdpi suite: " + usage);

@@ -106,13 +106,19 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
     if (envs.empty()) continue;
     RegressLine L;
     L.algo = algo;
-    // paired when both sides hold the same seeds (at least 2) in every env
+    // paired when every seed of this campaign is one of the reference's (at least 2 in every env):
+    // the reference side is then the same seeds (a campaign cut short by a time limit, or with
+    // a failed trial, compares what it has); else the two sides' seed sets as they are
     bool paired = true;
     for (const auto& e : envs) {
       const Seeds &a = cur.at({algo, e}), &b = ref.at({algo, e});
-      if (a.size() != b.size() || a.size() < 2) paired = false;
-      for (auto ia = a.begin(), ib = b.begin(); paired && ia != a.end(); ++ia, ++ib)
-        if (ia->first != ib->first) paired = false;
+      if (a.size() < 2) paired = false;
+      for (const auto& [s, v] : a)
+        if (!b.count(s)) paired = false;
+    }
+    for (const auto& e : envs) {
+      L.seeds += int(cur.at({algo, e}).size());
+      L.ref_seeds += int(ref.at({algo, e}).size());
     }
     for (int j = 0; j < 2; ++j) {  // 0: return, 1: cost
       RegressTest& T = j == 0 ? L.ret : L.cost;
@@ -132,13 +138,18 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
       for (const auto& e : used) {
         const double y = j == 0 ? yard.at(e).first : yard.at(e).second;
         std::vector<double> x, r, d;
-        for (const auto& [s, val] : cur.at({algo, e})) x.push_back((j == 0 ? val.first : val.second) / y);
-        for (const auto& [s, val] : ref.at({algo, e})) r.push_back((j == 0 ? val.first : val.second) / y);
+        const Seeds& cs = cur.at({algo, e});
+        const Seeds& rs = ref.at({algo, e});
+        for (const auto& [s, val] : cs) x.push_back((j == 0 ? val.first : val.second) / y);
+        for (const auto& [s, val] : rs) r.push_back((j == 0 ? val.first : val.second) / y);
+        std::vector<double> rp;  // paired: the reference's values on this campaign's seeds, in its order
+        if (paired)
+          for (const auto& [s, val] : cs) rp.push_back((j == 0 ? rs.at(s).first : rs.at(s).second) / y);
         T.cur += mean(x) / E;
-        T.ref += mean(r) / E;
+        T.ref += mean(paired ? rp : r) / E;
         const double nx = double(x.size()), nr = double(r.size());
         if (paired) {
-          for (size_t i = 0; i < x.size(); ++i) d.push_back(x[i] - r[i]);
+          for (size_t i = 0; i < x.size(); ++i) d.push_back(x[i] - rp[i]);
           const double a = var(d) / nx / (E * E);
           v += a;
           dfden += a * a / (nx - 1);

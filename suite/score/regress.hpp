@@ -7,9 +7,10 @@
 // return test sees a learner that stops honouring its constraint, which shows first as a return
 // that rises (as with a feasibility test that passes every state); a move in the better
 // direction is reported as a change, not a regression. The test is Student's t on
-// the aggregate's difference: paired by seed when both sides hold the same seeds in every
-// env of the algorithm (the same seed gives both sides the same initial networks, warm-up data
-// and evaluation layouts, so their share of the spread cancels), else Welch's with the
+// the aggregate's difference: paired by seed when every seed of the campaign is one of the
+// reference's, at least 2 in every env of the algorithm (the same seed gives both sides the same
+// initial networks, warm-up data and evaluation layouts, so their share of the spread cancels;
+// the reference side is then its values on those seeds), else Welch's with the
 // Welch-Satterthwaite degrees of freedom. The m = 2 x algorithms p-values are held to a
 // family-wise false-alarm rate alpha (5 %) by Holm's step-down. Per-env moves beyond both
 // per-cell CIs are warnings.
@@ -50,6 +51,7 @@ struct RegressTest {
 struct RegressLine {
   std::string algo;
   RegressTest ret, cost;
+  int seeds = 0, ref_seeds = 0;  // trials compared, summed over the envs: this campaign's, the reference's
 };
 
 struct RegressResult {

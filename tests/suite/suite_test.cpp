@@ -453,6 +453,46 @@ TEST_CASE("regress: pairing by seed removes the seeds' shared spread") {
   CHECK(paired.cost.df == doctest::Approx(18).epsilon(0.15));
 }
 
+TEST_CASE("regress: a campaign with some of the reference's seeds is paired on those, by hand") {
+  // one env; ppo's return 10 on every seed (the yardstick), x's returns per seed: the reference
+  // 1, 2, 3, 4, 5 (seeds 0-4), the campaign 1.5, 2.0, 3.5 on seeds 0, 1, 2 (cut short)
+  auto side = [](const std::vector<double>& x) {
+    std::vector<TrialScore> v;
+    for (size_t s = 0; s < x.size(); ++s) {
+      TrialScore p;
+      p.algo = "ppo", p.env = "e", p.seed = s, p.ret = 10, p.cost = 1;
+      v.push_back(p);
+      TrialScore t;
+      t.algo = "x", t.env = "e", t.seed = s, t.ret = x[s], t.cost = 1;
+      v.push_back(t);
+    }
+    return v;
+  };
+  const auto ref = side({1, 2, 3, 4, 5}), cur = side({1.5, 2.0, 3.5});
+  const RegressLine l = line_of(regress(cur, ref, opts(0, 0)), "x");
+  CHECK(l.ret.paired);
+  CHECK(l.seeds == 3);
+  CHECK(l.ref_seeds == 5);
+  // the reference side is its values on seeds 0-2: mean 0.2 normalised; the campaign's 7/30
+  CHECK(l.ret.ref == doctest::Approx(0.2));
+  CHECK(l.ret.cur == doctest::Approx(7.0 / 30));
+  // differences 0.05, 0, 0.05: mean 1/30, sample variance (2 (1/60)^2 + (1/30)^2) / 2 = 1/1200,
+  // se = sqrt(1/1200 / 3) = 1/60, df 2
+  CHECK(l.ret.diff == doctest::Approx(1.0 / 30));
+  CHECK(l.ret.se == doctest::Approx(1.0 / 60));
+  CHECK(l.ret.df == doctest::Approx(2));
+  // the power with 3 seeds: unpaired from the reference's spread (variance 2.5 / 100 per seed),
+  // se0^2 = 0.025 (1/3 + 1/5), Welch df (a^2/2 + b^2/4)^-1 (a+b)^2
+  const double a = 0.025 / 3, b = 0.025 / 5, se0 = std::sqrt(a + b), df0 = (a + b) * (a + b) / (a * a / 2 + b * b / 4);
+  const double level = 0.05 / 4;  // 2 algorithms in the reference: ppo and x
+  CHECK(l.ret.mde == doctest::Approx((t_quantile(1 - level, df0) + t_quantile(0.8, df0)) * se0));
+  // a campaign seed the reference lacks: unpaired, all seeds as they are
+  auto other = side({1.5, 2.0, 3.5, 4, 5, 6});
+  const RegressLine u = line_of(regress(other, ref, opts(0, 0)), "x");
+  CHECK_FALSE(u.ret.paired);
+  CHECK(u.ret.ref == doctest::Approx(0.3));
+}
+
 TEST_CASE("regress: Holm's family-wise false-alarm rate on unchanged code is at most 5 %") {
   // 400 pairs of campaigns of the unchanged algorithms (m = 4 comparisons), tolerance 0 (the bare
   // test): the share with any alarm is the family-wise false-alarm rate; the t tests are exact
