@@ -440,7 +440,8 @@ int cmd_regress(const std::vector<std::string>& argv) {
   std::printf("\nthe gate's power: the smallest shift of the normalised mean it flags with probability >= 80 %% "
               "(minimum detectable effect, from the reference's per-seed spread with this campaign's seeds, unpaired; "
               "its share of the reference's value)\n");
-  std::printf("%-16s %9s %22s %22s\n", "algorithm", "seeds", "return drop", "cost rise");
+  std::printf("%-16s %9s %22s %22s\n", "algorithm", "seeds", ro.two_sided_ret ? "return move" : "return drop",
+              ro.two_sided_cost ? "cost move" : "cost rise");
   for (const auto& l : r.lines) {
     auto mde = [](const RegressTest& t) {
       char b[64];
