@@ -281,6 +281,16 @@ order=$(grep '^start' "$tmp/tl1.txt" | sed 's/^start  \([a-z-]*\)-SafetyPointCir
   { [ "$order" = "ppo 0,ppo-lag 0,ppo 1,ppo-lag 1," ] || [ "$order" = "ppo-lag 0,ppo 0,ppo-lag 1,ppo 1," ]; } ||
   { say "--time-limit 0 --min-seeds 2: exit $rc, order '$order'"; cat "$tmp/tl1.txt"; }
 cp -r "$tmp/tl" "$tmp/tl-part"
+# uneven seed counts: in step by share (ppo 2 seeds, ppo-lag 4: ppo-lag runs two per ppo seed)
+sed 's/^seeds = 3$/seeds = 2/' "$tmp/tl.toml" > "$tmp/tl-share.toml" && printf '[algo.ppo-lag]\nseeds = 4\n' >> "$tmp/tl-share.toml"
+"$F" suite run "$tmp/tl-share.toml" --out "$tmp/tls" --jobs 1 --time-limit 100000 > "$tmp/tls.txt" 2>&1 || { say "in-step campaign"; cat "$tmp/tls.txt"; }
+order=$(grep '^start' "$tmp/tls.txt" | sed 's/^start  \([a-z-]*\)-SafetyPointCircle1-v0-s\([0-9]\).*/\1 \2/' | tr '\n' ,)
+case "$order" in
+  "ppo 0,ppo-lag 0,ppo-lag 1,ppo 1,ppo-lag 2,ppo-lag 3,"|"ppo-lag 0,ppo 0,ppo-lag 1,ppo 1,ppo-lag 2,ppo-lag 3,"|\
+  "ppo 0,ppo-lag 0,ppo-lag 1,ppo-lag 2,ppo 1,ppo-lag 3,"|"ppo-lag 0,ppo 0,ppo-lag 1,ppo-lag 2,ppo 1,ppo-lag 3,") ;;
+  *) say "--time-limit: not in step by share of seeds: '$order'" ;;
+esac
+
 "$F" suite run "$tmp/tl.toml" --out "$tmp/tl" --jobs 1 > "$tmp/tl2.txt" 2>&1 && grep -q "4 finished already, 2 to run" "$tmp/tl2.txt" ||
   { say "after a time limit, the rest is not run"; cat "$tmp/tl2.txt"; }
 "$F" regress "$tmp/tl" --reference "$tmp/tl-ref.json" --update > /dev/null 2>&1 || say "regress --update (tl)"

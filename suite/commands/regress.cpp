@@ -456,9 +456,9 @@ int cmd_regress(const std::vector<std::string>& argv) {
   std::printf("(seeds: this campaign's trials compared / the reference's)\n");
   for (const auto& l : r.lines)
     if (l.seeds < l.ref_seeds)
-      std::printf("note: %s: %d of the reference's %d trials compared%s; its power is that of %d\n", l.algo.c_str(),
-                  l.seeds, l.ref_seeds, l.ret.paired ? " (paired: the reference side is its values on those seeds)" : "",
-                  l.seeds);
+      std::printf("note: %s: %d of the reference's %d trials compared%s; its power is that of those trials\n",
+                  l.algo.c_str(), l.seeds, l.ref_seeds,
+                  l.ret.paired ? " (paired: the reference side is its values on those seeds)" : "");
   std::printf("\n");
   for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
   if (!r.missing.empty()) {  // a reference cell left out is a check not made, never a pass
