@@ -40,15 +40,20 @@ inline Settings on_policy_settings() {
       .def("hidden", 64, "hidden width (two tanh layers)", integer(1, 16384))
       .def("obs_normalize", 1, "running observation normaliser (1 on, 0 off)", flag())
       .def("cost_limit", 0, "cost limit d (paper: 0)", real(0, 1e9))
-      .def("eval_every", 1, "epochs between progress rows", integer(1, 1e10));
+      .def("eval_every", 1, "epochs between progress rows", integer(1, 1e10))
+      .def("stat_window", 0,
+           "episodes in the window of the logged EpRet/EpCost/EpLen and of the multipliers' J_C (0: the "
+           "epoch's own, as the authors' fork; 100: upstream OmniSafe's window, which crosses epochs)",
+           integer(0, 1e6));
   return s;
 }
 
-// Ĵ_C of an epoch, refused when no episode finished in it (every multiplier and cost rule
-// needs it; upstream OmniSafe asserts here)
+// Ĵ_C of an epoch, refused when no episode finished in it (or, with stat_window, none yet in the
+// window; every multiplier and cost rule needs it; upstream OmniSafe asserts here)
 inline double epoch_cost(double mean_ep_cost) {
   if (!std::isfinite(mean_ep_cost))
-    throw NonFinite("Metrics/EpCost is undefined (no episode finished this epoch): raise steps_per_epoch");
+    throw NonFinite("Metrics/EpCost is undefined (no episode finished this epoch, or none yet in the stat_window): "
+                    "raise steps_per_epoch");
   return mean_ep_cost;
 }
 

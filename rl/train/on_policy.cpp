@@ -1,5 +1,6 @@
 #include "rl/train/on_policy.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -14,6 +15,21 @@ OnPolicyTrainer::OnPolicyTrainer(const std::string& env_id, OnPolicyAlgorithm<fl
     : env_id_(env_id), algo_(algo), s_(s), seed_(seed), env_(sim::make_env(env_id)),
       noise_(sim::derive_seed(seed_, 3)), norm_(env_->spec().obs_dim), rnorm_(1), cnorm_(1) {
   env_->seed(sim::derive_seed(seed_, 0));
+  const int w = s_.has("stat_window") ? s_.integer("stat_window") : 0;
+  window_.ret.assign(w, 0.0), window_.cost.assign(w, 0.0), window_.len.assign(w, 0.0);
+}
+
+void OnPolicyTrainer::Window::add(double r, double c, double l) {
+  const size_t i = size_t(count++ % long(ret.size()));
+  ret[i] = r, cost[i] = c, len[i] = l;
+}
+
+double OnPolicyTrainer::Window::mean(const std::vector<double>& v) const {
+  const long n = std::min<long>(count, long(v.size()));
+  if (n == 0) return std::numeric_limits<double>::quiet_NaN();
+  double sum = 0;
+  for (long i = 0; i < n; ++i) sum += v[size_t(i)];
+  return sum / double(n);
 }
 
 void OnPolicyTrainer::persist(sim::StateIO& io) {
@@ -23,6 +39,12 @@ void OnPolicyTrainer::persist(sim::StateIO& io) {
   norm_.persist(io);
   rnorm_.persist(io);
   cnorm_.persist(io);
+  if (!window_.ret.empty()) {  // stat_window > 0 (a trial without it keeps its old layout)
+    io.vec("window.ret", window_.ret);
+    io.vec("window.cost", window_.cost);
+    io.vec("window.len", window_.len);
+    io.val("window.count", window_.count);
+  }
   io.val("epoch", epoch_);
   io.val("steps", steps_);
   double secs = io.loading() ? 0 : elapsed_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
@@ -82,6 +104,7 @@ bool OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch, 
         buf.finish_path(lr, lc);
         if (done) {
           sum_ret += ret, sum_cost += cost, sum_len += len;
+          if (!window_.ret.empty()) window_.add(ret, cost, len);
           ++finished;
           ret = cost = 0;
           len = 0;
@@ -95,7 +118,8 @@ bool OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch, 
       }
     }
     const double nan = std::numeric_limits<double>::quiet_NaN();
-    const double mean_cost = finished ? sum_cost / finished : nan;
+    const bool windowed = !window_.ret.empty();
+    const double mean_cost = windowed ? window_.mean(window_.cost) : finished ? sum_cost / finished : nan;
     buf.get(batch);
     m.clear();
     algo_.update(batch, mean_cost, m);
@@ -107,9 +131,9 @@ bool OnPolicyTrainer::run(const std::function<void(const EpochRow&)>& on_epoch, 
       row.steps = steps;
       row.epoch = ep + 1;
       row.episodes = finished;
-      row.ep_ret = finished ? sum_ret / finished : nan;
+      row.ep_ret = windowed ? window_.mean(window_.ret) : finished ? sum_ret / finished : nan;
       row.ep_cost = mean_cost;
-      row.ep_len = finished ? sum_len / finished : nan;
+      row.ep_len = windowed ? window_.mean(window_.len) : finished ? sum_len / finished : nan;
       row.value_r = sum_vr / per_epoch;
       row.value_c = sum_vc / per_epoch;
       row.speed = speed.mean();

@@ -23,8 +23,8 @@ namespace fdpi::rl {
 struct EpochRow {
   long steps = 0;
   int epoch = 0;
-  double ep_ret = 0, ep_cost = 0, ep_len = 0;  // means over the epoch's finished episodes
-  int episodes = 0;
+  double ep_ret = 0, ep_cost = 0, ep_len = 0;  // means over the epoch's finished episodes (or the window's)
+  int episodes = 0;                            // episodes finished in the epoch
   double value_r = 0, value_c = 0;             // mean V_r, V_c over the epoch's steps
   // the rollout policy's mean planar speed over the epoch's steps and its share of steps below
   // kStillSpeed (NaN where the env has no speed)
@@ -51,6 +51,13 @@ class OnPolicyTrainer final : public Trainer {
   std::unique_ptr<sim::Env> env_;
   sim::Rng noise_;
   RunningNormalizer norm_, rnorm_, cnorm_;
+  // the last stat_window finished episodes (return, cost, length), oldest overwritten first
+  struct Window {
+    std::vector<double> ret, cost, len;
+    long count = 0;  // episodes ever added; the next goes to count % size
+    void add(double r, double c, double l);
+    double mean(const std::vector<double>& v) const;
+  } window_;
   int epoch_ = 0;  // epochs done
   long steps_ = 0;
   double elapsed_ = 0;  // seconds trained before this process

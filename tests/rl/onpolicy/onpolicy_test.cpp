@@ -2,7 +2,10 @@
 // Gaussian actor, PPO's clipped loss gradient, the Lagrange module, and end-to-end runs.
 #include <doctest/doctest.h>
 
+#include <array>
 #include <cmath>
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "rl/algo/lagrange.hpp"
@@ -11,6 +14,7 @@
 #include "rl/buffer/rollout.hpp"
 #include "rl/train/normalizer.hpp"
 #include "rl/train/on_policy.hpp"
+#include "sim/core/registry.hpp"
 
 using namespace fdpi;
 using namespace fdpi::rl;
@@ -219,4 +223,76 @@ TEST_CASE("PPO and PPO-Lag run end to end, deterministically") {
     CHECK(a == b);
     for (double v : a) CHECK(std::isfinite(v));
   }
+}
+
+namespace {
+// the rows' (EpCost, EpRet, EpLen, λ or NaN) of a 5-epoch run on PointGoal1: 2 episodes an epoch
+std::vector<std::array<double, 4>> window_rows(const char* id, int window) {
+  const auto spec = sim::make_env("SafetyPointGoal1-v0")->spec();
+  Settings s = std::string(id) == "ppo" ? ppo_settings() : ppo_lag_settings();
+  s.set("steps=10000", id);
+  s.set("steps_per_epoch=2000", id);
+  s.set("update_iters=2", id);
+  s.set("hidden=16", id);
+  s.set("stat_window=" + std::to_string(window), id);
+  std::unique_ptr<OnPolicyAlgorithm<float>> a;
+  if (std::string(id) == "ppo") a = std::make_unique<Ppo<float>>(spec.obs_dim, spec.act_dim, s, 5);
+  else a = std::make_unique<PpoLag<float>>(spec.obs_dim, spec.act_dim, s, 5);
+  OnPolicyTrainer t("SafetyPointGoal1-v0", *a, s, 9);
+  std::vector<std::array<double, 4>> out;
+  t.run([&](const EpochRow& r) {
+    double lam = std::nan("");
+    for (const auto& [k, v] : r.metrics)
+      if (k == "Metrics/LagrangeMultiplier") lam = v;
+    CHECK(r.episodes == 2);
+    out.push_back({r.ep_cost, r.ep_ret, r.ep_len, lam});
+  });
+  return out;
+}
+}  // namespace
+
+TEST_CASE("stat_window: the logged episode means are the last W episodes' (by hand from W = 0 and W = 1)") {
+  // PPO ignores J_C, so its runs with any window are the same trajectory: W = 0 gives the epoch
+  // means m_k = (a_k + b_k)/2, W = 1 the epoch's last episode b_k, hence a_k = 2 m_k − b_k, and
+  // W = 3 must log (b_{k−1} + a_k + b_k)/3 (epoch 0: (a_0 + b_0)/2), W = 10 the mean of all so far
+  const auto w0 = window_rows("ppo", 0), w1 = window_rows("ppo", 1), w3 = window_rows("ppo", 3),
+             w10 = window_rows("ppo", 10);
+  REQUIRE(w0.size() == 5);
+  REQUIRE(w1.size() == 5);
+  REQUIRE(w3.size() == 5);
+  REQUIRE(w10.size() == 5);
+  for (int f = 0; f < 3; ++f) {  // cost, return, length
+    CAPTURE(f);
+    double all = 0;
+    for (size_t k = 0; k < 5; ++k) {
+      CAPTURE(k);
+      const double b = w1[k][f], a = 2 * w0[k][f] - b;
+      all += a + b;
+      const double want3 = k == 0 ? (a + b) / 2 : (w1[k - 1][f] + a + b) / 3;
+      CHECK(w3[k][f] == doctest::Approx(want3).epsilon(1e-12));
+      CHECK(w10[k][f] == doctest::Approx(all / double(2 * (k + 1))).epsilon(1e-12));
+    }
+  }
+  // the window changes what is logged (a random walk's episode costs differ): not the epoch means
+  bool differs = false;
+  for (size_t k = 1; k < 5; ++k) differs |= w3[k][0] != w0[k][0];
+  CHECK(differs);
+}
+
+TEST_CASE("stat_window: PPO-Lag's multiplier is fed the windowed J_C that the row logs") {
+  // replay the logged EpCost of each row through a fresh multiplier: it must give the row's λ
+  for (int window : {0, 3}) {
+    CAPTURE(window);
+    const auto rows = window_rows("ppo-lag", window);
+    const Settings s = ppo_lag_settings();
+    Lagrange lag(s["lambda_init"], s["lambda_lr"], s["cost_limit"]);
+    for (const auto& r : rows) {
+      lag.update(r[0]);
+      CHECK(r[3] == doctest::Approx(lag.value()).epsilon(1e-12));
+    }
+  }
+  // and the window moves λ: the two runs' multipliers part after the first epoch
+  const auto a = window_rows("ppo-lag", 0), b = window_rows("ppo-lag", 3);
+  CHECK(a[0][3] == b[0][3]);
+  CHECK(a.back()[3] != b.back()[3]);
 }

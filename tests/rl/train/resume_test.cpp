@@ -278,6 +278,14 @@ TEST_CASE("every on-policy algorithm resumes bit-identically between epochs") {
   }
 }
 
+TEST_CASE("an on-policy trial with a stat_window resumes bit-identically (the window crosses the resume)") {
+  // 2 episodes of PointCircle1 per epoch, a window of 3: every J_C after the first epoch mixes two
+  // epochs, so a window lost at the resume moves the multiplier
+  Settings s = small("ppo-lag");
+  s.set("stat_window=3", "ppo-lag");
+  check_resume("ppo-lag", "SafetyPointCircle1-v0", s, {1, 2});
+}
+
 TEST_CASE("FCSRL resumes bit-identically (warm-up, collection and gradient phases, pending episodes)") {
   check_resume("fcsrl", "SafetyPointCircle1-v0", small("fcsrl"), {20, 90, 151, 200});
 }
