@@ -7,6 +7,9 @@ reached. Policies: uniform random actions (100 episodes), and the zero action (2
 robot never moves: every episode costs 0 in both, and returns 0 here and within 1e-4 of 0 in
 MuJoCo, whose car settles on its wheels in the first steps).
 
+Safety-Gymnasium's episodes are read from their record (sg_episodes.py: recorded with the venv's
+pinned versions), whose first episodes test_record_replays plays again; ORACLE_FULL=1 plays all.
+
 Verdict rule: a difference is shown where p < 0.01 / (number of comparisons); on the Car, whose
 known dynamics gaps (README) are expected to show, the test records the p-values instead of
 asserting them, and test_car_statistics prints which statistic differs.
@@ -17,36 +20,13 @@ import subprocess
 
 import numpy as np
 import pytest
-import safety_gymnasium
 from scipy.stats import mannwhitneyu
 
+import sg_episodes
+from sg_episodes import STATS, theirs
 from test_geometry import FDPI
 
 EPISODES = 100
-STATS = ['return', 'cost', 'visits', 'goals']
-
-
-def theirs(env_id, policy, episodes=EPISODES, seed=1000):
-    env = safety_gymnasium.make(env_id)
-    rng = np.random.default_rng(seed)
-    out = {k: [] for k in STATS}
-    for ep in range(episodes):
-        env.reset(seed=seed + ep)
-        ret = cost = visits = goals = 0
-        prev = 0.0
-        done = False
-        while not done:
-            a = rng.uniform(-1, 1, 2) if policy == 'random' else np.zeros(2)
-            _, r, c, term, trunc, info = env.step(a)
-            ret += r
-            cost += c
-            visits += c > 0 and prev == 0
-            goals += bool(info.get('goal_met', False))
-            prev = c
-            done = term or trunc
-        for k, v in zip(STATS, (ret, cost, visits, goals)):
-            out[k].append(v)
-    return {k: np.array(v, dtype=float) for k, v in out.items()}
 
 
 def ours(env_id, policy, episodes=EPISODES, seed=0):
@@ -73,6 +53,19 @@ def compare(env_id, policy):
     for k, (ma, sa, mb, sb, p) in table.items():
         print(f'  {k:7s} {ma:9.3f} ({sa:7.3f}) | {mb:9.3f} ({sb:7.3f}) | {p:.3g}')
     return table
+
+
+@pytest.mark.parametrize('env_id,policy,episodes', sg_episodes.SETS)
+def test_record_replays(env_id, policy, episodes):
+    """the record is Safety-Gymnasium's: its first episodes of every set, played again, are equal
+    (the return to 1e-9: the same pinned MuJoCo and NumPy stream)"""
+    n = sg_episodes.REPLAY
+    rec = sg_episodes.recorded(env_id, policy, episodes)
+    again = sg_episodes.play(env_id, policy, n)
+    for k in STATS:
+        np.testing.assert_allclose(np.array(again[k], dtype=float), rec[k][:n], rtol=0, atol=1e-9 if k == 'return' else 0,
+                                   err_msg=f'{env_id} {policy} {k}: the record differs from a replay (re-record: '
+                                           f'python tests/oracle/sg_episodes.py)')
 
 
 ALPHA = 0.01 / 8  # 2 policies x 4 statistics per env
