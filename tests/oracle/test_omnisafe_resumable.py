@@ -1,0 +1,47 @@
+"""tools/omnisafe_resumable.py: OmniSafe's PPO-Lag for 3 epochs in one process, and again stopped
+after epochs 1 and 2 and resumed from its checkpoints: the same rows (every column but the
+timings) and the same parameter bits."""
+import csv
+import os
+import subprocess
+import sys
+
+import torch
+
+TOOL = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'tools', 'omnisafe_resumable.py')
+ARGS = ['--algo', 'PPOLag', '--env', 'SafetyPointGoal1-v0', '--seed', '3', '--steps', '6000',
+        '--set', 'algo_cfgs.steps_per_epoch=2000', '--set', 'algo_cfgs.update_iters=2',
+        '--set', 'train_cfgs.torch_threads=1', '--set', 'logger_cfgs.use_tensorboard=false']
+
+
+def train(out, *extra):
+    r = subprocess.run([sys.executable, TOOL, *ARGS, '--out', str(out), *extra], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    return r.stdout
+
+
+def rows(out):
+    with open(os.path.join(out, 'progress.csv'), newline='') as f:
+        table = list(csv.DictReader(f))
+    return [{k: v for k, v in row.items() if not k.startswith('Time/')} for row in table]
+
+
+def test_resumed_run_equals_uninterrupted(tmp_path):
+    straight, resumed = tmp_path / 'straight', tmp_path / 'resumed'
+    train(straight)
+    assert 'stopped after epoch 1' in train(resumed, '--stop-after', '1')
+    assert 'stopped after epoch 2' in train(resumed, '--stop-after', '1')
+    train(resumed)
+    a, b = rows(straight), rows(resumed)
+    assert len(a) == len(b) == 3
+    assert len(a[0]) > 20, sorted(a[0])
+    for i, (x, y) in enumerate(zip(a, b)):
+        diff = {k: (x[k], y[k]) for k in x if x[k] != y[k]}
+        assert not diff, f'epoch {i + 1}: {diff}'
+    pa = torch.load(straight / 'checkpoint.pt', weights_only=False)['actor_critic']
+    pb = torch.load(resumed / 'checkpoint.pt', weights_only=False)['actor_critic']
+    assert pa.keys() == pb.keys()
+    for k in pa:
+        assert torch.equal(pa[k], pb[k]), k
+    with open(resumed / 'resumes.log') as f:
+        assert len(f.readlines()) == 3
