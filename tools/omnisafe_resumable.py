@@ -44,7 +44,7 @@ def nested(sets):
     out = {}
     for item in sets:
         if '=' not in item:
-            raise SystemExit(f'--set takes KEY=VALUE (a dotted OmniSafe config key), got {item!r}')
+            raise ValueError(f'--set takes KEY=VALUE (a dotted OmniSafe config key), got {item!r}')
         key, value = item.split('=', 1)
         node = out
         parts = key.split('.')
@@ -170,6 +170,21 @@ def main():
     a = ap.parse_args()
 
     import omnisafe  # after argparse: --help needs no torch start-up
+    from omnisafe.algorithms import ALGORITHMS
+    from omnisafe.envs import support_envs
+
+    on_policy = ALGORITHMS['on-policy']
+    if a.algo not in on_policy:
+        ap.error(f'--algo {a.algo!r} is not one of OmniSafe {omnisafe.__version__}\'s on-policy algorithms: '
+                 f'{", ".join(on_policy)}')
+    if a.env not in support_envs():
+        ap.error(f'--env {a.env!r} is not an env OmniSafe supports (e.g. SafetyPointGoal1-v0)')
+    if a.steps < 1 or a.seed < 0 or a.stop_after < 0:
+        ap.error('--steps must be >= 1, --seed and --stop-after >= 0')
+    try:
+        cfgs = nested(a.set)
+    except ValueError as e:
+        ap.error(str(e))
 
     out = os.path.abspath(a.out)
     os.makedirs(out, exist_ok=True)
@@ -181,18 +196,22 @@ def main():
             before = json.load(f)
         if {k: before.get(k) for k in ('algo', 'env', 'seed', 'steps', 'set')} != \
                 {k: run[k] for k in ('algo', 'env', 'seed', 'steps', 'set')}:
-            raise SystemExit(f'{out} holds a run of {before}, not of these arguments: use another --out')
-    else:
-        with open(run_path, 'w') as f:
-            json.dump(run, f, indent=1)
+            ap.error(f'{out} holds a run of {before}, not of these arguments: use another --out')
 
-    cfgs = nested(a.set)
     cfgs['seed'] = a.seed
     cfgs.setdefault('train_cfgs', {})['total_steps'] = a.steps
     cfgs['train_cfgs'].setdefault('device', 'cpu')
     cfgs.setdefault('logger_cfgs', {})['log_dir'] = os.path.join(out, 'omnisafe')
-    agent = omnisafe.Agent(a.algo, a.env, custom_cfgs=cfgs)
+    try:
+        agent = omnisafe.Agent(a.algo, a.env, custom_cfgs=cfgs)
+    except (AssertionError, KeyError, TypeError, ValueError) as e:  # OmniSafe's checks of the config
+        ap.error(f'OmniSafe refused the settings: {type(e).__name__}: {e}')
     algo = agent.agent
+    if algo._cfgs.train_cfgs.epochs < 1:
+        ap.error(f'--steps {a.steps} is less than one epoch ({algo._cfgs.algo_cfgs.steps_per_epoch} steps)')
+    if not os.path.exists(run_path):
+        with open(run_path, 'w') as f:
+            json.dump(run, f, indent=1)
     epochs = algo._cfgs.train_cfgs.epochs
     steps_per_epoch = algo._cfgs.algo_cfgs.steps_per_epoch
 

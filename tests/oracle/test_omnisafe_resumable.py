@@ -45,3 +45,27 @@ def test_resumed_run_equals_uninterrupted(tmp_path):
         assert torch.equal(pa[k], pb[k]), k
     with open(resumed / 'resumes.log') as f:
         assert len(f.readlines()) == 3
+
+
+def test_bad_input_is_refused_and_nothing_is_written(tmp_path):
+    base = ['--env', 'SafetyPointGoal1-v0', '--seed', '0']
+    cases = [
+        (['--algo', 'SACLag', *base, '--steps', '40000'], "is not one of OmniSafe"),
+        (['--algo', 'PPOLag', '--env', 'Nope-v0', '--seed', '0', '--steps', '40000'], 'is not an env OmniSafe supports'),
+        (['--algo', 'PPOLag', *base, '--steps', '100'], 'is less than one epoch'),
+        (['--algo', 'PPOLag', *base, '--steps', '40000', '--set', 'algo_cfgs.nope=1'], 'OmniSafe refused the settings'),
+        (['--algo', 'PPOLag', *base, '--steps', '40000', '--set', 'nokey'], '--set takes KEY=VALUE'),
+    ]
+    for i, (args, message) in enumerate(cases):
+        out = tmp_path / f'case{i}'
+        r = subprocess.run([sys.executable, TOOL, *args, '--out', str(out)], capture_output=True, text=True)
+        assert r.returncode == 2 and message in r.stderr, (args, r.returncode, r.stderr[-1000:])
+        assert not (out / 'run.json').exists() and not (out / 'checkpoint.pt').exists(), args
+    # a folder of another run is not resumed with these arguments
+    other = tmp_path / 'other'
+    other.mkdir()
+    (other / 'run.json').write_text('{"algo": "CPO"}')
+    r = subprocess.run([sys.executable, TOOL, '--algo', 'PPOLag', *base, '--steps', '40000', '--out', str(other)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and 'holds a run of' in r.stderr, r.stderr[-1000:]
+    assert (other / 'run.json').read_text() == '{"algo": "CPO"}'
