@@ -3,27 +3,58 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <numeric>
 #include <regex>
 
 #include "rl/train/trial_settings.hpp"
+#include "sim/core/registry.hpp"
 #include "suite/args.hpp"
 
 namespace fdpi::suite {
 namespace fs = std::filesystem;
 namespace {
 
-// env samples per second of one trial on one core at the default network sizes, from the
-// README's benchmark tables (bench_update, bench_env); SAC-FDPI and SAC-FPI as measured in
-// the 1e6-sample PointGoal1 trials after Adam's fix (one trial per core, 2026-12-15)
-double samples_per_second(const std::string& algo, const std::string& env) {
-  const bool loco = env.find("Velocity") != std::string::npos;
-  if (algo == "sac-fdpi" || algo == "sac-fdpi-paper") return 92.0;  // one update per 2 samples
-  if (algo == "sac-fpi") return 129.0;
-  if (algo == "sac" || algo == "dsac-t-pen") return 2 * (loco ? 160.0 : 180.0);
-  if (algo == "sac-lag") return 2 * 110.0;
-  if (algo == "fcsrl") return 2780.0;
-  return loco ? 6000.0 : 11000.0;  // the on-policy family, rollout + update
+// One trial's seconds per env sample on one core: a part that does not depend on the networks
+// (env steps, evaluation, replay sampling) and a part that scales with the networks' GEMM work
+// per row, obs·h + h² for a two-layer MLP of width h on obs inputs, and with the batch:
+//   s(h, obs, batch) = fixed + (s_default − fixed) · (obs·h + h²)/(60·256 + 256²) · batch/256.
+// s_default is one trial per core at the default width (256) on PointGoal1 (obs 60), as measured
+// in the 1e6-sample trials after Adam's fix (2026-12-15) and the benchmark tables; `fixed` is
+// solved from the same algorithm's measured 64-unit trials (the quick and ci campaigns'
+// stores, data/results/: SAC-FDPI 542 samples/s on PointGoal1, SAC-Lag 1207, FCSRL 9800). The
+// on-policy family was measured at its default width (64) only, so it is not scaled.
+struct Rate {
+  double default_s;  // seconds per sample at width 256, batch 256, obs 60
+  double fixed_s;    // of which the part that does not scale with the networks
+};
+
+Rate rate_of(const std::string& algo, bool loco) {
+  if (algo == "sac-fdpi" || algo == "sac-fdpi-paper") return {1 / 92.0, 0.00087};  // one update per 2 samples
+  if (algo == "sac-fpi") return {1 / 129.0, 0.00087 * 92.0 / 129.0};  // SAC-FDPI's share, not measured at 64
+  if (algo == "sac-lag") return {1 / 220.0, 0.00043};
+  if (algo == "sac" || algo == "dsac-t-pen") return {1 / (2 * (loco ? 160.0 : 180.0)), 0.00043 * 220.0 / 360.0};
+  if (algo == "fcsrl") return {1 / 2780.0, 0.000074};
+  return {0, 0};
+}
+
+double seconds_per_sample(const TrialSpec& t) {
+  const bool loco = t.env.find("Velocity") != std::string::npos;
+  const Rate r = rate_of(t.algo, loco);
+  if (r.default_s == 0) return 1 / (loco ? 6000.0 : 11000.0);  // the on-policy family, rollout + update
+  const rl::Settings s = rl::trial_settings(t.algo);
+  auto setting = [&](const char* k) {
+    const auto it = t.sets.find(k);
+    return it != t.sets.end() ? it->second : s.has(k) ? s[k] : 0.0;
+  };
+  const double h = setting("hidden"), batch = setting("batch");
+  static std::map<std::string, int> obs_of;  // one env built per id, for its observation size
+  auto it = obs_of.find(t.env);
+  if (it == obs_of.end()) it = obs_of.emplace(t.env, sim::make_env(t.env)->spec().obs_dim).first;
+  const double obs = it->second;
+  const double width = h > 0 ? (obs * h + h * h) / (60.0 * 256 + 256.0 * 256) : 1.0;
+  const double rows = batch > 0 ? batch / 256.0 : 1.0;
+  return r.fixed_s + (r.default_s - r.fixed_s) * width * rows;
 }
 
 long parse_count(const std::string& s, const std::string& what) {
@@ -109,7 +140,7 @@ int trial_threads(const TrialSpec& t) {
 }
 
 double trial_core_seconds(const TrialSpec& t) {
-  return double(t.steps) / samples_per_second(t.algo, t.env) * trial_threads(t);
+  return double(t.steps) * seconds_per_sample(t) * trial_threads(t);
 }
 
 }  // namespace fdpi::suite

@@ -32,7 +32,8 @@ std::string store_file(const std::optional<Shard>& shard);
 // the shard stores a folder holds (results.shard-*-of-*.db), sorted; their shard in `shards`
 std::vector<std::string> shard_stores(const std::string& dir, std::vector<Shard>* shards = nullptr);
 
-// estimated core-seconds of a trial on this machine type, from the README's benchmark figures
+// estimated core-seconds of a trial on this machine type, from measured trial throughputs,
+// scaled by its networks' width, the env's observation size and the batch (shard.cpp)
 double trial_core_seconds(const TrialSpec& t);
 // threads a trial uses (its `threads` setting, else the algorithm's default, else 1)
 int trial_threads(const TrialSpec& t);

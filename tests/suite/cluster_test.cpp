@@ -161,3 +161,50 @@ TEST_CASE("merge: duplicates, superseded copies, conflicts") {
   CHECK(Store(d / "m.db").trials().size() == 3);
   fs::remove_all(d);
 }
+
+TEST_CASE("trial cost estimates: within 2x of the trials measured at 64 units, the default width as measured") {
+  // the measured means of data/results/ (one trial per core, wall seconds): the ci campaign
+  // (64 units, PointCircle1, 100k samples, 10 evaluation episodes every 5000) and the quick one
+  // (64 units, PointGoal1, off-policy 30k samples, 3 episodes every 5000; FCSRL 60k)
+  const Campaign c = parse_campaign(R"(
+name = "t"
+algos = ["sac-fdpi", "sac-lag", "ppo", "fcsrl"]
+envs = ["SafetyPointCircle1-v0", "SafetyPointGoal1-v0"]
+seeds = 1
+steps = 100000
+[set]
+hidden = 64
+)", "t.toml");
+  auto est = [&](const char* algo, const char* env, long steps) {
+    for (TrialSpec t : c.trials)
+      if (t.algo == algo && t.env == env) {
+        t.steps = steps;
+        return trial_core_seconds(t);
+      }
+    FAIL("no trial");
+    return 0.0;
+  };
+  struct Measured { const char* algo; const char* env; long steps; double lo, hi; };
+  for (const Measured& m : {Measured{"sac-fdpi", "SafetyPointCircle1-v0", 100000, 175.5, 183.6},
+                            Measured{"sac-lag", "SafetyPointCircle1-v0", 100000, 77.7, 133.4},
+                            Measured{"sac-fdpi", "SafetyPointGoal1-v0", 30000, 55.4, 55.4},
+                            Measured{"sac-lag", "SafetyPointGoal1-v0", 30000, 24.9, 24.9},
+                            Measured{"fcsrl", "SafetyPointGoal1-v0", 60000, 6.0, 6.2},
+                            Measured{"ppo", "SafetyPointCircle1-v0", 100000, 8.9, 18.6}}) {
+    CAPTURE(m.algo);
+    CAPTURE(m.env);
+    const double e = est(m.algo, m.env, m.steps);
+    CAPTURE(e);
+    CHECK(e >= 0.5 * m.lo);
+    CHECK(e <= 2.0 * m.hi);
+  }
+  // at the default width (256) on PointGoal1, one SAC-FDPI trial per core ran 92 samples/s
+  const Campaign d = parse_campaign(R"(
+name = "d"
+algos = ["sac-fdpi"]
+envs = ["SafetyPointGoal1-v0"]
+seeds = 1
+steps = 920000
+)", "d.toml");
+  CHECK(trial_core_seconds(d.trials[0]) == doctest::Approx(10000.0).epsilon(1e-9));
+}
