@@ -50,16 +50,12 @@ int suite_show(const std::string& name) {
     const double s = trial_core_seconds(t);
     core_s += s;
     std::string sets;
-    for (const auto& [k, v] : t.sets) {
-      char b[64];
-      std::snprintf(b, sizeof b, "%s%s=%g", sets.empty() ? "" : " ", k.c_str(), v);
-      sets += b;
-    }
+    for (const auto& [k, v] : t.sets) sets += (sets.empty() ? "" : " ") + k + "=" + exact(v);  // as read back
     std::printf("%-14s %-12s %-32s %5llu %10s  %s\n", t.id.c_str(), t.algo.c_str(), t.env.c_str(),
                 (unsigned long long)t.seed, hms(s).c_str(), sets.c_str());
   }
-  std::printf("estimate: %.2f core-hours (from this machine's measured throughput per algorithm; %s)\n", core_s / 3600,
-              c.estimate.c_str());
+  std::printf("estimate: %.2f core-hours (from this machine's measured throughput per algorithm%s%s)\n", core_s / 3600,
+              c.estimate.empty() ? "" : "; the campaign says ", c.estimate.c_str());
   return 0;
 }
 
