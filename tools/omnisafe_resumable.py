@@ -217,7 +217,10 @@ def main():
 
     done, elapsed = 0, 0.0
     if os.path.exists(ckpt_path):
-        st = torch.load(ckpt_path, weights_only=False)
+        try:
+            st = torch.load(ckpt_path, weights_only=False)
+        except Exception as e:  # a damaged file: nothing is overwritten, the run stops
+            raise SystemExit(f'error: {ckpt_path} cannot be read ({type(e).__name__}: {e}); it is left as it is')
         load_state(algo, st)
         done, elapsed = st['epoch'], st['elapsed']
     keep_rows(progress, done)

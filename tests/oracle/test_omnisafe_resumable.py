@@ -69,3 +69,15 @@ def test_bad_input_is_refused_and_nothing_is_written(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2 and 'holds a run of' in r.stderr, r.stderr[-1000:]
     assert (other / 'run.json').read_text() == '{"algo": "CPO"}'
+
+
+def test_damaged_checkpoint_stops_the_run_and_is_kept(tmp_path):
+    out = tmp_path / 'run'
+    out.mkdir()
+    (out / 'run.json').write_text('{"algo": "PPOLag", "env": "SafetyPointGoal1-v0", "seed": 0, "steps": 40000, "set": []}')
+    (out / 'checkpoint.pt').write_bytes(b'not a checkpoint')
+    r = subprocess.run([sys.executable, TOOL, '--algo', 'PPOLag', '--env', 'SafetyPointGoal1-v0', '--seed', '0',
+                        '--steps', '40000', '--out', str(out)], capture_output=True, text=True)
+    assert r.returncode == 1 and 'cannot be read' in r.stderr, (r.returncode, r.stderr[-1000:])
+    assert (out / 'checkpoint.pt').read_bytes() == b'not a checkpoint'
+    assert not (out / 'progress.csv').exists()
