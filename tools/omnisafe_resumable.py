@@ -107,24 +107,24 @@ def state_of(algo, epoch, elapsed):
     }
 
 
+def load_dicts(what, have, saved):
+    """each object of `have` takes its state from `saved`, which must name the same ones"""
+    if set(have) != set(saved):
+        raise SystemExit(f'error: the checkpoint has the {what} {sorted(saved)}, this run {sorted(have)}')
+    for k, v in have.items():
+        v.load_state_dict(saved[k])
+
+
 def load_state(algo, st):
     algo._actor_critic.load_state_dict(st['actor_critic'])
-    opts = optimisers(algo)
-    if set(opts) != set(st['optimisers']):
-        raise SystemExit(f'the checkpoint has the optimisers {sorted(st["optimisers"])}, this algorithm {sorted(opts)}')
-    for k, v in opts.items():
-        v.load_state_dict(st['optimisers'][k])
+    load_dicts('optimisers', optimisers(algo), st['optimisers'])
     lag = getattr(algo, '_lagrange', None)
     if (lag is None) != (st['lagrangian_multiplier'] is None):
-        raise SystemExit('the checkpoint and the algorithm disagree on having a Lagrange multiplier')
+        raise SystemExit('error: the checkpoint and the algorithm disagree on having a Lagrange multiplier')
     if lag is not None:
         with torch.no_grad():
             lag.lagrangian_multiplier.copy_(st['lagrangian_multiplier'])
-    norms = normalisers(algo)
-    if set(norms) != set(st['normalisers']):
-        raise SystemExit(f'the checkpoint has the normalisers {sorted(st["normalisers"])}, the env {sorted(norms)}')
-    for k, v in norms.items():
-        v.load_state_dict(st['normalisers'][k])
+    load_dicts('normalisers', normalisers(algo), st['normalisers'])
     layout_generator(algo).set_state(st['layout_generator'])
     torch.set_rng_state(st['rng']['torch'])
     np.random.set_state(st['rng']['numpy'])
