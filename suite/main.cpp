@@ -46,6 +46,9 @@ commands:
           [--sides-return worse|both] [--sides-cost worse|both]] [--tolerance-return T] [--tolerance-cost T]
                                     a campaign's cost/return against a reference (exit 1
                                     when a regression or a change is shown; --update rewrites it)
+  regress DIR --reference FILE --record-replicate
+                                    the reference's seeds run again on another numeric platform,
+                                    kept in FILE for the paired test's power
   regress DIR --golden FILE [--update]
                                     every progress row against the golden rows of this
                                     numeric platform, bit for bit (exit 1 when one moved)

@@ -303,6 +303,46 @@ esac
 "$F" regress "$tmp/tl-part" --reference "$tmp/tl-ref.json" > "$tmp/tl3.txt" 2>&1
 [ $? -eq 0 ] && grep -Eq "^ppo-lag +2/3 " "$tmp/tl3.txt" && grep -q "note: ppo-lag: 2 of the reference's 3 trials compared (paired" "$tmp/tl3.txt" ||
   { say "regress on a part of the reference's seeds"; cat "$tmp/tl3.txt"; }
+# --record-replicate: the reference's seeds run again elsewhere give the paired test's power. Refused
+# (exit 2, the reference unchanged) when the same bits (no spread) or a seed is missing; recorded
+# when the scores differ (here: the reference's ppo-lag scores moved by hand, seed by seed); then
+# regress prints the paired MDEs beside the unpaired ones, and --update drops the replicate
+cp "$tmp/tl-ref.json" "$tmp/tl-ref.bak"
+"$F" regress "$tmp/tl" --reference "$tmp/tl-ref.json" --record-replicate > "$tmp/rep1.txt" 2>&1
+[ $? -eq 2 ] && grep -q "measures no spread" "$tmp/rep1.txt" && cmp -s "$tmp/tl-ref.json" "$tmp/tl-ref.bak" ||
+  { say "regress --record-replicate of the same bits not refused"; cat "$tmp/rep1.txt"; }
+"$F" regress "$tmp/tl-part" --reference "$tmp/tl-ref.json" --record-replicate > "$tmp/rep2.txt" 2>&1
+[ $? -eq 2 ] && grep -q "2 of 6 are missing: ppo on SafetyPointCircle1-v0 seed 2, ppo-lag on SafetyPointCircle1-v0 seed 2" "$tmp/rep2.txt" &&
+  cmp -s "$tmp/tl-ref.json" "$tmp/tl-ref.bak" || { say "regress --record-replicate with seeds missing not refused"; cat "$tmp/rep2.txt"; }
+python3 - "$tmp/tl-ref.json" "$tmp/tl-ref2.json" "$tmp/tl-refbad.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+for s in j["scores"]:
+    if s["algo"] == "ppo-lag":
+        s["ret"] *= 1 + 0.05 * (s["seed"] + 1); s["cost"] *= 1 - 0.04 * (s["seed"] + 1)
+json.dump(j, open(sys.argv[2], "w"))
+json.dump(dict(j, replicate=5), open(sys.argv[3], "w"))
+PY
+"$F" regress "$tmp/tl" --reference "$tmp/tl-ref2.json" --record-replicate > "$tmp/rep3.txt" 2>&1 || { say "regress --record-replicate"; cat "$tmp/rep3.txt"; }
+python3 - "$tmp/tl-ref2.json" "$tmp/tl" <<'PY' || say "regress --record-replicate: the file"
+import json, sys
+j = json.load(open(sys.argv[1]))
+r = j["replicate"]
+assert len(r["scores"]) == 6 and "platform" in r and "created" in r, r
+m = j["minimum_detectable_effect"]["ppo-lag"]
+assert m["return_drop_paired"] is not None and m["cost_rise_paired"] is not None, m
+assert list(j)[:3] == ["campaign", "normaliser", "statistic"], list(j)
+PY
+"$F" regress "$tmp/tl" --reference "$tmp/tl-ref2.json" > "$tmp/rep4.txt" 2>&1
+grep -q "return drop, paired" "$tmp/rep4.txt" && grep -Eq "^ppo-lag +3/3 +[0-9.]+ \([0-9]+ %\) " "$tmp/rep4.txt" ||
+  { say "regress: no paired MDE with a replicate"; cat "$tmp/rep4.txt"; }
+cp "$tmp/tl-ref2.json" "$tmp/tl-ref3.json"
+"$F" regress "$tmp/tl" --reference "$tmp/tl-ref3.json" --update > "$tmp/rep5.txt" 2>&1 && grep -q "replicate is dropped" "$tmp/rep5.txt" &&
+  ! grep -q '"replicate"' "$tmp/tl-ref3.json" || { say "regress --update kept a replicate"; cat "$tmp/rep5.txt"; }
+"$F" regress "$tmp/tl" --reference "$tmp/tl-ref2.json" --update --record-replicate > "$tmp/rep6.txt" 2>&1
+[ $? -eq 2 ] && grep -q "give one of them" "$tmp/rep6.txt" || { say "regress --update --record-replicate not refused"; cat "$tmp/rep6.txt"; }
+"$F" regress "$tmp/tl" --reference "$tmp/tl-refbad.json" > "$tmp/rep7.txt" 2>&1
+[ $? -eq 2 ] && grep -q "replicate must be an object" "$tmp/rep7.txt" || { say "regress: a malformed replicate not refused"; cat "$tmp/rep7.txt"; }
 for bad in "--min-seeds 1|--min-seeds goes with --time-limit" "--time-limit -5|--time-limit" "--time-limit 1 --min-seeds x|--min-seeds"; do
   a=${bad%%|*} m=${bad#*|}
   # shellcheck disable=SC2086

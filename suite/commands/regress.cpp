@@ -27,6 +27,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <tuple>
 #include <nlohmann/json.hpp>
 
 #include "suite/args.hpp"
@@ -223,11 +224,34 @@ int golden(const fs::path& dir, Store& store, const std::string& path, bool upda
 
 }  // namespace
 
+// the reference's record of the gate's power: per algorithm the MDEs (unpaired, and paired when a
+// replicate gives them) and the reference's normalised values
+nlohmann::ordered_json mde_json(const RegressResult& self) {
+  nlohmann::ordered_json p = nlohmann::ordered_json::object();
+  auto num = [](double x) { return std::isnan(x) ? nlohmann::ordered_json() : nlohmann::ordered_json(x); };
+  for (const auto& l : self.lines) {
+    p[l.algo] = {{"return_drop", num(l.ret.mde)}, {"cost_rise", num(l.cost.mde)}};
+    if (!std::isnan(l.ret.mde_paired) || !std::isnan(l.cost.mde_paired)) {
+      p[l.algo]["return_drop_paired"] = num(l.ret.mde_paired);
+      p[l.algo]["cost_rise_paired"] = num(l.cost.mde_paired);
+    }
+    p[l.algo]["reference_return"] = l.ret.ref;
+    p[l.algo]["reference_cost"] = l.cost.ref;
+  }
+  return p;
+}
+
 int cmd_regress(const std::vector<std::string>& argv) {
   if (argv.empty() || argv[0].rfind("--", 0) == 0) throw UsageError("fdpi regress: name a campaign folder (holding results.db)");
   const fs::path dir(argv[0]);
   const Args args(std::vector<std::string>(argv.begin() + 1, argv.end()),
-                  {"reference", "golden", "statistic", "sides-return", "sides-cost", "tolerance-return", "tolerance-cost"}, {"update"}, "fdpi regress");
+                  {"reference", "golden", "statistic", "sides-return", "sides-cost", "tolerance-return", "tolerance-cost"},
+                  {"update", "record-replicate"}, "fdpi regress");
+  if (args.has("update") && args.has("record-replicate"))
+    throw UsageError("fdpi regress: --update writes a new reference, --record-replicate adds a replicate to an existing "
+                     "one: give one of them");
+  if (args.has("golden") && args.has("record-replicate"))
+    throw UsageError("fdpi regress: --record-replicate goes with --reference FILE (scores), not --golden");
   if (args.has("golden") == args.has("reference"))
     throw UsageError("fdpi regress: give either --reference FILE (scores) or --golden FILE (exact rows)");
   if (!fs::exists(dir / "results.db")) throw UsageError("fdpi regress: " + dir.string() + " holds no results.db");
@@ -331,37 +355,50 @@ int cmd_regress(const std::vector<std::string>& argv) {
       RegressOptions ro;
       ro.normaliser = normaliser, ro.tol_ret = tr0, ro.tol_cost = tc0, ro.two_sided_ret = sides_ret == "both";
       ro.two_sided_cost = sides_cost == "both";
-      const RegressResult self = regress(cur, cur, ro);
-      nlohmann::ordered_json p = nlohmann::ordered_json::object();
-      auto num = [](double x) { return std::isnan(x) ? nlohmann::ordered_json() : nlohmann::ordered_json(x); };
-      for (const auto& l : self.lines)
-        p[l.algo] = {{"return_drop", num(l.ret.mde)}, {"cost_rise", num(l.cost.mde)},
-                     {"reference_return", l.ret.ref}, {"reference_cost", l.cost.ref}};
-      j["minimum_detectable_effect"] = p;
+      j["minimum_detectable_effect"] = mde_json(regress(cur, cur, ro));
     }
     rl::write_file_atomic(ref_path, j.dump(1) + "\n");
     std::printf("reference %s rewritten from %s: %zu trial scores\n", ref_path.c_str(), dir.c_str(), cur.size());
+    if (old.contains("replicate"))
+      std::printf("note: the old reference's replicate is dropped (it replicated the old scores); run the campaign on "
+                  "another numeric platform and record it with --record-replicate\n");
     return 0;
   }
   // a verdict needs something to compare: the reference's scores, its normaliser's among them,
   // and at least one algorithm on an env both sides hold (exit 2 otherwise, saying which)
-  std::vector<TrialScore> ref;
-  try {
-    if (!j.is_object() || !j.contains("scores") || !j["scores"].is_array())
-      throw UsageError(ref_path + ": scores must be an array of per-seed scores");
+  auto read_scores = [&](const nlohmann::json& arr, const std::string& key) {
+    std::vector<TrialScore> out;
     size_t i = 0;
-    for (const auto& s : j["scores"]) {
-      const std::string where = "scores[" + std::to_string(i++) + "]";
+    for (const auto& s : arr) {
+      const std::string where = key + "[" + std::to_string(i++) + "]";
       TrialScore t;
       t.algo = json_string(s, "algo", ref_path, where);
       t.env = json_string(s, "env", ref_path, where);
       t.seed = json_uint(s, "seed", ref_path, where);
       t.ret = json_number(s, "ret", ref_path, where);
       t.cost = json_number(s, "cost", ref_path, where);
-      ref.push_back(t);
+      out.push_back(t);
     }
+    return out;
+  };
+  std::vector<TrialScore> ref, rep;
+  try {
+    if (!j.is_object() || !j.contains("scores") || !j["scores"].is_array())
+      throw UsageError(ref_path + ": scores must be an array of per-seed scores");
+    ref = read_scores(j["scores"], "scores");
   } catch (const UsageError& e) {
     throw UsageError("fdpi regress: " + std::string(e.what()) + " (not a reference file; --update writes one)");
+  }
+  if (j.contains("replicate")) {  // the same seeds run again on another platform: the paired test's spread
+    if (!j["replicate"].is_object() || !j["replicate"].contains("scores") || !j["replicate"]["scores"].is_array())
+      throw UsageError("fdpi regress: " + ref_path +
+                       ": replicate must be an object whose scores are an array of per-seed scores "
+                       "(--record-replicate writes it)");
+    try {
+      rep = read_scores(j["replicate"]["scores"], "replicate.scores");
+    } catch (const UsageError& e) {
+      throw UsageError("fdpi regress: " + std::string(e.what()));
+    }
   }
   if (ref.empty()) throw UsageError("fdpi regress: " + ref_path + " holds no scores: there is nothing to compare with");
   const std::string normaliser = j.contains("normaliser") ? json_string(j, "normaliser", ref_path) : "ppo";
@@ -390,7 +427,83 @@ int cmd_regress(const std::vector<std::string>& argv) {
   RegressOptions ro;
   ro.normaliser = normaliser, ro.tol_ret = tr, ro.tol_cost = tc;
   ro.two_sided_ret = sides_ret == "both", ro.two_sided_cost = sides_cost == "both";
-  const RegressResult r = regress(cur, ref, ro);
+  if (args.has("record-replicate")) {
+    // the reference's seeds run again (on another numeric platform): every reference trial must be
+    // here, and the scores must differ somewhere, or there is no spread to measure
+    std::map<std::tuple<std::string, std::string, uint64_t>, const TrialScore*> have;
+    for (const auto& s : cur) have[{s.algo, s.env, s.seed}] = &s;
+    std::vector<TrialScore> got;
+    std::string missing;
+    int n_missing = 0;
+    bool differs = false;
+    for (const auto& s : ref) {
+      const auto it = have.find({s.algo, s.env, s.seed});
+      if (it == have.end()) {
+        if (++n_missing <= 5) missing += (missing.empty() ? "" : ", ") + s.algo + " on " + s.env + " seed " + std::to_string(s.seed);
+        continue;
+      }
+      got.push_back(*it->second);
+      differs = differs || it->second->ret != s.ret || it->second->cost != s.cost;
+    }
+    if (n_missing > 0)
+      throw UsageError("fdpi regress: --record-replicate needs a finished trial of every seed of the reference in " +
+                       dir.string() + "; " + std::to_string(n_missing) + " of " + std::to_string(ref.size()) +
+                       " are missing: " + missing + (n_missing > 5 ? ", ..." : "") +
+                       " (run the reference's campaign, with its seeds, into that folder)");
+    if (!differs)
+      throw UsageError("fdpi regress: " + dir.string() + " gives the reference's scores on every seed (the same binary on "
+                       "the same numeric platform gives the same bits): it measures no spread; run the campaign on "
+                       "another numeric platform (another instruction set or compiler)");
+    std::set<std::string> platforms, commits;
+    std::set<std::tuple<std::string, std::string, uint64_t>> want;
+    for (const auto& s : ref) want.insert({s.algo, s.env, s.seed});
+    for (const TrialRecord& t : store.trials()) {
+      if (t.status != "finished" || !want.count({t.algo, t.env, t.seed})) continue;
+      commits.insert(t.commit);
+      const fs::path cfg = trial_folder(dir, t) / "config.json";
+      try {
+        if (fs::exists(cfg)) {
+          const nlohmann::json c = read_json(cfg);
+          if (c.is_object() && c.contains("platform") && c["platform"].is_string()) platforms.insert(c["platform"].get<std::string>());
+        }
+      } catch (const std::exception&) {
+      }
+    }
+    auto join = [](const std::set<std::string>& v) {
+      std::string o;
+      for (const auto& x : v) o += (o.empty() ? "" : " | ") + x;
+      return o.empty() ? std::string("unknown") : o;
+    };
+    std::ifstream in(ref_path);
+    nlohmann::ordered_json oj = nlohmann::ordered_json::parse(in);  // keeps the file's key order
+    nlohmann::ordered_json rj;
+    rj["commit"] = join(commits);
+    rj["platform"] = join(platforms);
+    rj["created"] = utc_now();
+    rj["scores"] = nlohmann::ordered_json::array();
+    for (const auto& s : got)
+      rj["scores"].push_back({{"algo", s.algo}, {"env", s.env}, {"seed", s.seed}, {"ret", s.ret}, {"cost", s.cost}});
+    oj["replicate"] = rj;
+    const RegressResult self = regress(ref, ref, ro, got);
+    oj["minimum_detectable_effect"] = mde_json(self);
+    rl::write_file_atomic(ref_path, oj.dump(1) + "\n");
+    std::printf("replicate of %zu trial scores from %s recorded in %s (platform %s; the reference's: %s)\n", got.size(),
+                dir.c_str(), ref_path.c_str(), rj["platform"].get<std::string>().c_str(),
+                j.contains("platform") && j["platform"].is_string() ? j["platform"].get<std::string>().c_str() : "?");
+    std::printf("%-16s %22s %22s\n", "algorithm", "paired return MDE", "paired cost MDE");
+    for (const auto& l : self.lines) {
+      auto f = [](const RegressTest& t) {
+        char b[64];
+        if (std::isnan(t.mde_paired)) return std::string("-");
+        if (std::abs(t.ref) > 1e-9) std::snprintf(b, sizeof b, "%.3f (%.0f %%)", t.mde_paired, 100 * t.mde_paired / std::abs(t.ref));
+        else std::snprintf(b, sizeof b, "%.3f", t.mde_paired);
+        return std::string(b);
+      };
+      std::printf("%-16s %22s %22s\n", l.algo.c_str(), f(l.ret).c_str(), f(l.cost).c_str());
+    }
+    return 0;
+  }
+  const RegressResult r = regress(cur, ref, ro, rep);
   std::printf("regression check of %s against %s (reference commit %s; statistic %s; normalised by the reference's %s "
               "means; tolerance return %g, cost %g; Student t tests, %s; paired by seed where this campaign's "
               "seeds are the reference's, Holm over %d comparisons at a family-wise %g %%: the first at %.3g %%)\n",
@@ -437,21 +550,40 @@ int cmd_regress(const std::vector<std::string>& argv) {
   std::printf("(bounds: diff -/+ t se at Holm's first level, %.3g %% one-sided, %.3g %% per side two-sided; *: paired "
               "by seed)\n",
               100 * r.level, 50 * r.level);
+  // the gate's power: paired (from the reference's replicate) when this comparison is paired and the
+  // reference has one, and always unpaired (from the reference's per-seed spread)
+  bool any_paired = false;
+  for (const auto& l : r.lines) any_paired = any_paired || (l.ret.paired && !std::isnan(l.ret.mde_paired));
   std::printf("\nthe gate's power: the smallest shift of the normalised mean it flags with probability >= 80 %% "
-              "(minimum detectable effect, from the reference's per-seed spread with this campaign's seeds, unpaired; "
-              "its share of the reference's value)\n");
-  std::printf("%-16s %9s %22s %22s\n", "algorithm", "seeds", ro.two_sided_ret ? "return move" : "return drop",
-              ro.two_sided_cost ? "cost move" : "cost rise");
+              "(minimum detectable effect; its share of the reference's value). Unpaired: from the reference's "
+              "per-seed spread with this campaign's seeds%s\n",
+              any_paired ? "; paired (the test made here): from the spread of the reference's replicate (its seeds run "
+                           "again on another numeric platform) minus the reference, seed by seed"
+                         : (rep.empty() ? " (the reference has no replicate for a paired figure)" : ""));
+  auto mde = [](double x, double ref) {
+    char b[64];
+    if (std::isnan(x)) return std::string("-");
+    if (std::abs(ref) > 1e-9) std::snprintf(b, sizeof b, "%.3f (%.0f %%)", x, 100 * x / std::abs(ref));
+    else std::snprintf(b, sizeof b, "%.3f", x);
+    return std::string(b);
+  };
+  const std::string rh = ro.two_sided_ret ? "return move" : "return drop", ch = ro.two_sided_cost ? "cost move" : "cost rise";
+  if (any_paired)
+    std::printf("%-16s %9s %22s %22s %22s %22s\n", "algorithm", "seeds", (rh + ", paired").c_str(),
+                (ch + ", paired").c_str(), (rh + ", unpaired").c_str(), (ch + ", unpaired").c_str());
+  else
+    std::printf("%-16s %9s %22s %22s\n", "algorithm", "seeds", rh.c_str(), ch.c_str());
   for (const auto& l : r.lines) {
-    auto mde = [](const RegressTest& t) {
-      char b[64];
-      if (std::isnan(t.mde)) return std::string("(one seed)");
-      if (std::abs(t.ref) > 1e-9) std::snprintf(b, sizeof b, "%.3f (%.0f %%)", t.mde, 100 * t.mde / std::abs(t.ref));
-      else std::snprintf(b, sizeof b, "%.3f", t.mde);
-      return std::string(b);
-    };
     const std::string n = std::to_string(l.seeds) + "/" + std::to_string(l.ref_seeds);
-    std::printf("%-16s %9s %22s %22s\n", l.algo.c_str(), n.c_str(), mde(l.ret).c_str(), mde(l.cost).c_str());
+    auto one_seed = [&](const RegressTest& t, double x) { return std::isnan(t.mde) ? std::string("(one seed)") : mde(x, t.ref); };
+    if (any_paired)
+      std::printf("%-16s %9s %22s %22s %22s %22s\n", l.algo.c_str(), n.c_str(),
+                  (l.ret.paired ? mde(l.ret.mde_paired, l.ret.ref) : std::string("(unpaired)")).c_str(),
+                  (l.cost.paired ? mde(l.cost.mde_paired, l.cost.ref) : std::string("(unpaired)")).c_str(),
+                  one_seed(l.ret, l.ret.mde).c_str(), one_seed(l.cost, l.cost.mde).c_str());
+    else
+      std::printf("%-16s %9s %22s %22s\n", l.algo.c_str(), n.c_str(), one_seed(l.ret, l.ret.mde).c_str(),
+                  one_seed(l.cost, l.cost.mde).c_str());
   }
   std::printf("(seeds: this campaign's trials compared / the reference's)\n");
   for (const auto& l : r.lines)

@@ -74,9 +74,9 @@ std::vector<bool> holm(const std::vector<double>& p, double alpha) {
 }
 
 RegressResult regress(const std::vector<TrialScore>& current, const std::vector<TrialScore>& reference,
-                      const RegressOptions& o) {
+                      const RegressOptions& o, const std::vector<TrialScore>& replicate) {
   RegressResult out;
-  const SeedCells cur = seed_cells(current), ref = seed_cells(reference);
+  const SeedCells cur = seed_cells(current), ref = seed_cells(reference), rep = seed_cells(replicate);
   const Cells cur_cells = cells_of(current), ref_cells = cells_of(reference);
   // the yardstick: the reference normaliser's means per env
   std::map<std::string, std::pair<double, double>> yard;
@@ -134,7 +134,8 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
         continue;
       }
       const double E = double(used.size());
-      double v = 0, dfden = 0, v0 = 0, df0den = 0;
+      double v = 0, dfden = 0, v0 = 0, df0den = 0, vp = 0, dfpden = 0;
+      bool has_rep = true;
       for (const auto& e : used) {
         const double y = j == 0 ? yard.at(e).first : yard.at(e).second;
         std::vector<double> x, r, d;
@@ -163,6 +164,19 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
         const double a0 = vr / nx, b0 = vr / nr;
         v0 += a0 + b0;
         df0den += a0 * a0 / (nx - 1) + b0 * b0 / (nr - 1);
+        // the paired design's spread: the replicate minus the reference, seed by seed
+        std::vector<double> dr;
+        if (rep.count({algo, e}))
+          for (const auto& [s, val] : rep.at({algo, e}))
+            if (rs.count(s))
+              dr.push_back(((j == 0 ? val.first : val.second) - (j == 0 ? rs.at(s).first : rs.at(s).second)) / y);
+        if (dr.size() < 2 || nx < 2) {
+          has_rep = false;
+        } else {  // the campaign's paired test: n - 1 degrees of freedom per cell
+          const double ap = var(dr) / nx / (E * E);
+          vp += ap;
+          dfpden += ap * ap / (nx - 1);
+        }
       }
       T.paired = paired;
       T.diff = T.cur - T.ref;
@@ -196,6 +210,11 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
       T.mde = std::isnan(v0) || std::isnan(df0)
                   ? kNaN
                   : tol + (t_quantile(1 - out.level / sides, df0) + t_quantile(0.8, df0)) * std::sqrt(v0);
+      if (has_rep && std::isfinite(vp)) {
+        // Welch-Satterthwaite over the envs
+        const double dfp = dfpden > 0 ? vp * vp / dfpden : std::numeric_limits<double>::infinity();
+        T.mde_paired = tol + (t_quantile(1 - out.level / sides, dfp) + t_quantile(0.8, dfp)) * std::sqrt(vp);
+      }
     }
     out.lines.push_back(L);
   }

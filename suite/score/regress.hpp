@@ -15,6 +15,7 @@
 // family-wise false-alarm rate alpha (5 %) by Holm's step-down. Per-env moves beyond both
 // per-cell CIs are warnings.
 #pragma once
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,12 @@ struct RegressTest {
   // campaign's seeds per cell (the reference's when it is recorded), unpaired (pairing can only
   // narrow it); NaN with one seed in a cell
   double mde = 0;
+  // the same for the paired test, from the reference's replicate (the same seeds run again on
+  // another numeric platform): se0 from the spread of the replicate-minus-reference differences
+  // per seed with this campaign's seeds per cell; NaN without a replicate (or with fewer than 2 of
+  // its seeds in a cell). It is the power of the test CI makes (paired, against any change that
+  // decorrelates the trials as much as a change of platform does)
+  double mde_paired = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct RegressLine {
@@ -73,7 +80,9 @@ double t_upper(double t, double df);
 // Holm's step-down at family-wise level alpha: which of the p-values are rejected
 std::vector<bool> holm(const std::vector<double>& p, double alpha);
 
+// replicate: the reference's seeds run again on another numeric platform (may be empty); it only
+// feeds mde_paired
 RegressResult regress(const std::vector<TrialScore>& current, const std::vector<TrialScore>& reference,
-                      const RegressOptions& o);
+                      const RegressOptions& o, const std::vector<TrialScore>& replicate = {});
 
 }  // namespace fdpi::suite

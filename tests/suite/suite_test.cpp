@@ -596,3 +596,90 @@ TEST_CASE("regress: the minimum detectable effect is the shift flagged 80 % of t
   CHECK(flagged <= int(0.90 * reps));
   CHECK(alarms <= int(0.02 * reps));
 }
+
+namespace {
+// a campaign for the paired design: per seed s a true value mu_s shared by every run of that seed
+// (the seed's initial networks, warm-up data, layouts), and per run its own noise sd_run; ppo's
+// cost fixed at 5 (the yardstick), x's cost mu_s + shift + sd_run * noise
+std::vector<TrialScore> paired_run(const std::vector<double>& mu, uint64_t stream, double sd_run, double shift) {
+  fdpi::sim::Rng r(stream);
+  std::vector<TrialScore> v;
+  for (const char* env : {"e1", "e2"})
+    for (size_t s = 0; s < mu.size() / 2; ++s) {
+      const double m = mu[(env[1] == '1' ? 0 : mu.size() / 2) + s];
+      TrialScore p;
+      p.algo = "ppo", p.env = env, p.seed = s, p.ret = 10, p.cost = 5;
+      v.push_back(p);
+      TrialScore x;
+      x.algo = "x", x.env = env, x.seed = s, x.ret = 8, x.cost = m + shift + sd_run * r.normal();
+      v.push_back(x);
+    }
+  return v;
+}
+std::vector<double> seed_means(uint64_t stream, int n, double sd_seed) {
+  fdpi::sim::Rng r(stream);
+  std::vector<double> mu;
+  for (int i = 0; i < 2 * n; ++i) mu.push_back(2 + sd_seed * r.normal());
+  return mu;
+}
+}  // namespace
+
+TEST_CASE("regress: the paired MDE from a replicate, by hand and by simulation") {
+  // by hand: the replicate minus the reference per seed, d_e, normalised by ppo's cost 5; the
+  // aggregate over E = 2 envs: vp = sum_e var(d_e) / n / (25 E^2), df by Welch-Satterthwaite
+  // with n - 1 per cell; m = 4 comparisons, Holm's first level 0.05 / 4, cost one-sided
+  const auto mu = seed_means(3, 10, 0.3);
+  const auto ref = paired_run(mu, 11, 0.1, 0), rep = paired_run(mu, 12, 0.1, 0);
+  double vp = 0, den = 0;
+  for (const char* e : {"e1", "e2"}) {
+    std::vector<double> d;
+    for (const auto& a : rep)
+      for (const auto& b : ref)
+        if (a.algo == "x" && b.algo == "x" && a.env == e && b.env == e && a.seed == b.seed) d.push_back((a.cost - b.cost) / 5);
+    double m = 0, ss = 0;
+    for (double y : d) m += y / double(d.size());
+    for (double y : d) ss += (y - m) * (y - m);
+    const double a = ss / 9 / 10 / 4;
+    vp += a;
+    den += a * a / 9;
+  }
+  const double dfp = vp * vp / den;
+  const RegressResult self = regress(ref, ref, opts(0, 0), rep);
+  const RegressLine& x = line_of(self, "x");
+  CHECK(x.cost.mde_paired == doctest::Approx((t_quantile(1 - 0.0125, dfp) + t_quantile(0.8, dfp)) * std::sqrt(vp)));
+  // seeds that share most of their spread: the paired MDE is far below the unpaired one
+  CHECK(x.cost.mde_paired < 0.6 * x.cost.mde);
+  // no replicate, or one without the reference's seeds: no paired figure
+  CHECK(std::isnan(line_of(regress(ref, ref, opts(0, 0)), "x").cost.mde_paired));
+  auto other = rep;
+  for (auto& s : other) s.seed += 100;
+  CHECK(std::isnan(line_of(regress(ref, ref, opts(0, 0), other), "x").cost.mde_paired));
+
+  // simulation: the true paired MDE (run noise 0.1 on both sides: var of a difference 2 * 0.01,
+  // normalised by 25, 10 seeds a cell, E = 2: vp = 2 * (0.02 / 25) / 10 / 4, df 18), fresh seeds
+  // and runs each time, the campaign's x cost raised by it (times 5 in raw units): flagged near
+  // 80 % of the time by the paired test, almost never unshifted
+  const double vp_true = 2 * (0.02 / 25) / 10 / 4;
+  const double mde_true = (t_quantile(1 - 0.0125, 18) + t_quantile(0.8, 18)) * std::sqrt(vp_true);
+  int flagged = 0, alarms = 0, near = 0;
+  const int reps = 300;
+  for (int k = 0; k < reps; ++k) {
+    const auto m = seed_means(5000 + uint64_t(k), 10, 0.3);
+    const auto r = paired_run(m, 20000 + 3 * uint64_t(k), 0.1, 0);
+    const auto rp = paired_run(m, 20001 + 3 * uint64_t(k), 0.1, 0);
+    const auto up = paired_run(m, 20002 + 3 * uint64_t(k), 0.1, mde_true * 5);
+    const auto same = paired_run(m, 20002 + 3 * uint64_t(k), 0.1, 0);
+    const RegressLine f = line_of(regress(up, r, opts(0, 0), rp), "x");
+    CHECK(f.cost.paired);
+    flagged += f.cost.flagged;
+    alarms += line_of(regress(same, r, opts(0, 0), rp), "x").cost.flagged;
+    // the estimate from one replicate is near the truth most of the time
+    near += std::abs(f.cost.mde_paired / mde_true - 1) < 0.35;
+  }
+  MESSAGE("paired, shifted by the MDE " << mde_true << ": flagged " << flagged << " of " << reps << "; unshifted: "
+                                        << alarms << "; estimates within 35 %: " << near);
+  CHECK(flagged >= int(0.70 * reps));
+  CHECK(flagged <= int(0.90 * reps));
+  CHECK(alarms <= int(0.03 * reps));
+  CHECK(near >= int(0.80 * reps));
+}
