@@ -585,7 +585,10 @@ int cmd_regress(const std::vector<std::string>& argv) {
       std::printf("%-16s %9s %22s %22s\n", l.algo.c_str(), n.c_str(), one_seed(l.ret, l.ret.mde).c_str(),
                   one_seed(l.cost, l.cost.mde).c_str());
   }
-  std::printf("(seeds: this campaign's trials compared / the reference's)\n");
+  std::printf("(seeds: this campaign's trials compared / the reference's%s)\n",
+              any_paired ? "; a paired -: the replicate holds the reference's bits on every seed of that algorithm "
+                           "(its numbers do not depend on the platform), so no paired spread was measured"
+                         : "");
   for (const auto& l : r.lines)
     if (l.seeds < l.ref_seeds)
       std::printf("note: %s: %d of the reference's %d trials compared%s; its power is that of those trials\n",

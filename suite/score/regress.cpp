@@ -170,7 +170,10 @@ RegressResult regress(const std::vector<TrialScore>& current, const std::vector<
           for (const auto& [s, val] : rep.at({algo, e}))
             if (rs.count(s))
               dr.push_back(((j == 0 ? val.first : val.second) - (j == 0 ? rs.at(s).first : rs.at(s).second)) / y);
-        if (dr.size() < 2 || nx < 2) {
+        // a replicate with the reference's own bits on every seed (a learner whose numbers do not
+        // depend on the platform) measures no spread: no paired figure
+        const bool same_bits = std::all_of(dr.begin(), dr.end(), [](double x) { return x == 0; });
+        if (dr.size() < 2 || nx < 2 || same_bits) {
           has_rep = false;
         } else {  // the campaign's paired test: n - 1 degrees of freedom per cell
           const double ap = var(dr) / nx / (E * E);

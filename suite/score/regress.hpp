@@ -49,8 +49,9 @@ struct RegressTest {
   double mde = 0;
   // the same for the paired test, from the reference's replicate (the same seeds run again on
   // another numeric platform): se0 from the spread of the replicate-minus-reference differences
-  // per seed with this campaign's seeds per cell; NaN without a replicate (or with fewer than 2 of
-  // its seeds in a cell). It is the power of the test CI makes (paired, against any change that
+  // per seed with this campaign's seeds per cell; NaN without a replicate, with fewer than 2 of
+  // its seeds in a cell, or where it holds the reference's bits on every seed (no spread
+  // measured: the unpaired figure stands). It is the power of the test CI makes (paired, against any change that
   // decorrelates the trials as much as a change of platform does)
   double mde_paired = std::numeric_limits<double>::quiet_NaN();
 };

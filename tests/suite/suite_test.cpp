@@ -654,6 +654,15 @@ TEST_CASE("regress: the paired MDE from a replicate, by hand and by simulation")
   auto other = rep;
   for (auto& s : other) s.seed += 100;
   CHECK(std::isnan(line_of(regress(ref, ref, opts(0, 0), other), "x").cost.mde_paired));
+  // a replicate with the reference's bits on every seed of a cell measures no spread: no paired
+  // figure there (not a zero MDE); the other algorithm keeps its own
+  auto same = rep;
+  for (auto& s : same)
+    if (s.algo == "x" && s.env == std::string("e2"))
+      for (const auto& b : ref)
+        if (b.algo == "x" && b.env == s.env && b.seed == s.seed) s.cost = b.cost;
+  CHECK(std::isnan(line_of(regress(ref, ref, opts(0, 0), same), "x").cost.mde_paired));
+  CHECK(std::isnan(line_of(regress(ref, ref, opts(0, 0), rep), "ppo").cost.mde_paired));
 
   // simulation: the true paired MDE (run noise 0.1 on both sides: var of a difference 2 * 0.01,
   // normalised by 25, 10 seeds a cell, E = 2: vp = 2 * (0.02 / 25) / 10 / 4, df 18), fresh seeds
