@@ -9,7 +9,11 @@
 # - against the other seeds (unpaired, Welch) SAC-FDPI's doubled cost is flagged (the doubling is
 #   4x its MDE); the other two shifts are at or below their unpaired MDEs (SAC-Lag's cost x1.67:
 #   +0.20 against 0.21; PPO-Lag's return x0.75: -0.21 against 0.43), so their verdicts are printed,
-#   not required (docs/suite.md, "Teeth and false alarms").
+#   not required (docs/suite.md, "Teeth and false alarms");
+# - the reference's own seeds run on another numeric platform (data/results/ci-avx2: AVX2, the
+#   reference AVX-512; the campaign CI makes on a machine of the other kind, and the reference's
+#   replicate) pass unchanged, paired by seed with bits that differ for the off-policy learners,
+#   and all three shifts are flagged there (paired, a real test: not the same bits on both sides).
 set -uo pipefail
 F=$1
 SRC=$(cd "$(dirname "$0")/.." && pwd)
@@ -19,7 +23,7 @@ trap 'rm -rf "$tmp"' EXIT
 fail=0
 say() { echo "FAIL $*"; fail=1; }
 
-for camp in ci ci-seeds100; do
+for camp in ci ci-seeds100 ci-avx2; do
   d="$SRC/data/results/$camp"
   [ -f "$d/results.db" ] || { say "no committed campaign $d"; continue; }
   "$F" regress "$d" --reference "$REF" > "$tmp/base" 2>&1 || { say "$camp: the unchanged campaign does not pass"; cat "$tmp/base"; }
