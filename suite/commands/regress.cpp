@@ -222,6 +222,15 @@ int golden(const fs::path& dir, Store& store, const std::string& path, bool upda
   return moved ? 1 : 0;
 }
 
+// a minimum detectable effect as printed: "0.120 (16 %)" (its share of the reference's value), "-" if none
+std::string mde_cell(double x, double ref) {
+  char b[64];
+  if (std::isnan(x)) return "-";
+  if (std::abs(ref) > 1e-9) std::snprintf(b, sizeof b, "%.3f (%.0f %%)", x, 100 * x / std::abs(ref));
+  else std::snprintf(b, sizeof b, "%.3f", x);
+  return b;
+}
+
 }  // namespace
 
 // the reference's record of the gate's power: per algorithm the MDEs (unpaired, and paired when a
@@ -491,16 +500,9 @@ int cmd_regress(const std::vector<std::string>& argv) {
                 dir.c_str(), ref_path.c_str(), rj["platform"].get<std::string>().c_str(),
                 j.contains("platform") && j["platform"].is_string() ? j["platform"].get<std::string>().c_str() : "?");
     std::printf("%-16s %22s %22s\n", "algorithm", "paired return MDE", "paired cost MDE");
-    for (const auto& l : self.lines) {
-      auto f = [](const RegressTest& t) {
-        char b[64];
-        if (std::isnan(t.mde_paired)) return std::string("-");
-        if (std::abs(t.ref) > 1e-9) std::snprintf(b, sizeof b, "%.3f (%.0f %%)", t.mde_paired, 100 * t.mde_paired / std::abs(t.ref));
-        else std::snprintf(b, sizeof b, "%.3f", t.mde_paired);
-        return std::string(b);
-      };
-      std::printf("%-16s %22s %22s\n", l.algo.c_str(), f(l.ret).c_str(), f(l.cost).c_str());
-    }
+    for (const auto& l : self.lines)
+      std::printf("%-16s %22s %22s\n", l.algo.c_str(), mde_cell(l.ret.mde_paired, l.ret.ref).c_str(),
+                  mde_cell(l.cost.mde_paired, l.cost.ref).c_str());
     return 0;
   }
   const RegressResult r = regress(cur, ref, ro, rep);
@@ -560,13 +562,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
               any_paired ? "; paired (the test made here): from the spread of the reference's replicate (its seeds run "
                            "again on another numeric platform) minus the reference, seed by seed"
                          : (rep.empty() ? " (the reference has no replicate for a paired figure)" : ""));
-  auto mde = [](double x, double ref) {
-    char b[64];
-    if (std::isnan(x)) return std::string("-");
-    if (std::abs(ref) > 1e-9) std::snprintf(b, sizeof b, "%.3f (%.0f %%)", x, 100 * x / std::abs(ref));
-    else std::snprintf(b, sizeof b, "%.3f", x);
-    return std::string(b);
-  };
+  const auto mde = mde_cell;
   const std::string rh = ro.two_sided_ret ? "return move" : "return drop", ch = ro.two_sided_cost ? "cost move" : "cost rise";
   if (any_paired)
     std::printf("%-16s %9s %22s %22s %22s %22s\n", "algorithm", "seeds", (rh + ", paired").c_str(),
