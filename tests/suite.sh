@@ -339,6 +339,23 @@ grep -q "return drop, paired" "$tmp/rep4.txt" && grep -Eq "^ppo-lag +3/3 +[0-9.]
 cp "$tmp/tl-ref2.json" "$tmp/tl-ref3.json"
 "$F" regress "$tmp/tl" --reference "$tmp/tl-ref3.json" --update > "$tmp/rep5.txt" 2>&1 && grep -q "replicate is dropped" "$tmp/rep5.txt" &&
   ! grep -q '"replicate"' "$tmp/tl-ref3.json" || { say "regress --update kept a replicate"; cat "$tmp/rep5.txt"; }
+# --update records the platforms that ran the trials, not the writer's: each trial folder's; a score the old
+# reference holds with the same bits keeps its platform (a store whose folders are elsewhere); else unknown
+python3 - "$tmp/tl-ref3.json" "$tmp/tl" "$tmp/tl-nof" <<'PY' || say "regress --update: the trials' platform"
+import glob, json, os, shutil, sqlite3, sys
+j = json.load(open(sys.argv[1]))
+p = {json.load(open(c))["platform"] for c in glob.glob(sys.argv[2] + "/*/config.json")}
+assert len(p) == 1 and j["platform"] == p.pop(), j["platform"]
+os.makedirs(sys.argv[3]); shutil.copy(sys.argv[2] + "/results.db", sys.argv[3]); shutil.copy(sys.argv[2] + "/campaign.toml", sys.argv[3])
+db = sqlite3.connect(sys.argv[3] + "/results.db"); db.execute("update trials set folder = '/nonexistent/' || folder"); db.commit()
+json.dump(dict(j, platform="cpu-A | cpu-B"), open(sys.argv[1] + ".x", "w"))
+j["scores"][0]["ret"] += 1
+json.dump(dict(j, platform="cpu-A"), open(sys.argv[1] + ".y", "w"))
+PY
+"$F" regress "$tmp/tl-nof" --reference "$tmp/tl-ref3.json.x" --update > /dev/null 2>&1 &&
+  "$F" regress "$tmp/tl-nof" --reference "$tmp/tl-ref3.json.y" --update > /dev/null 2>&1 &&
+  python3 -c "import json,sys; a,b=(json.load(open(f))['platform'] for f in sys.argv[1:]); assert a=='cpu-A | cpu-B' and b=='cpu-A | unknown for 1 trial(s) (their folders are not in $tmp/tl-nof)', (a,b)" \
+    "$tmp/tl-ref3.json.x" "$tmp/tl-ref3.json.y" || say "regress --update: the old reference's platform for the same bits, unknown without a folder"
 "$F" regress "$tmp/tl" --reference "$tmp/tl-ref2.json" --update --record-replicate > "$tmp/rep6.txt" 2>&1
 [ $? -eq 2 ] && grep -q "give one of them" "$tmp/rep6.txt" || { say "regress --update --record-replicate not refused"; cat "$tmp/rep6.txt"; }
 "$F" regress "$tmp/tl" --reference "$tmp/tl-refbad.json" > "$tmp/rep7.txt" 2>&1

@@ -222,6 +222,26 @@ int golden(const fs::path& dir, Store& store, const std::string& path, bool upda
   return moved ? 1 : 0;
 }
 
+// the numeric platform a trial ran on, from its folder's config.json ("" when the folder or the field is gone)
+std::string trial_platform(const fs::path& dir, const TrialRecord& t) {
+  const fs::path cfg = trial_folder(dir, t) / "config.json";
+  try {
+    if (fs::exists(cfg)) {
+      const nlohmann::json c = read_json(cfg);
+      if (c.is_object() && c.contains("platform") && c["platform"].is_string()) return c["platform"].get<std::string>();
+    }
+  } catch (const std::exception&) {
+  }
+  return "";
+}
+
+// a set of commits or platforms as one field: "a | b", "unknown" when empty
+std::string join_field(const std::set<std::string>& v) {
+  std::string o;
+  for (const auto& x : v) o += (o.empty() ? "" : " | ") + x;
+  return o.empty() ? std::string("unknown") : o;
+}
+
 // a minimum detectable effect as printed: "0.120 (16 %)" (its share of the reference's value), "-" if none
 std::string mde_cell(double x, double ref) {
   char b[64];
@@ -354,7 +374,46 @@ int cmd_regress(const std::vector<std::string>& argv) {
     std::string commits;
     for (const auto& c : ran_by) commits += (commits.empty() ? "" : " ") + c;
     j["commit"] = commits;
-    j["platform"] = numeric_platform();
+    {  // the platforms that ran the trials (not the one writing this file): each trial folder's; a score
+       // the old reference holds with the same bits keeps the old reference's platforms
+      std::map<std::tuple<std::string, std::string, uint64_t>, std::pair<double, double>> kept;
+      std::set<std::string> old_platforms, platforms;
+      if (old.contains("scores") && old["scores"].is_array() && old.contains("platform") && old["platform"].is_string()) {
+        for (const auto& o : old["scores"])
+          if (o.is_object() && o.contains("algo") && o["algo"].is_string() && o.contains("env") && o["env"].is_string() &&
+              o.contains("seed") && o["seed"].is_number_unsigned() && o.contains("ret") && o["ret"].is_number() &&
+              o.contains("cost") && o["cost"].is_number())
+            kept[{o["algo"].get<std::string>(), o["env"].get<std::string>(), o["seed"].get<uint64_t>()}] = {
+                o["ret"].get<double>(), o["cost"].get<double>()};
+        const std::string op = old["platform"].get<std::string>();
+        for (size_t a = 0; a <= op.size();) {
+          const size_t b = std::min(op.find(" | ", a), op.size());
+          if (b > a) old_platforms.insert(op.substr(a, b - a));
+          a = b + 3;
+        }
+      }
+      std::map<std::tuple<std::string, std::string, uint64_t>, TrialRecord> rec;
+      for (const TrialRecord& t : store.trials())
+        if (t.status == "finished") rec[{t.algo, t.env, t.seed}] = t;
+      int unknown = 0;
+      for (const auto& s : cur) {
+        const auto k = std::make_tuple(s.algo, s.env, s.seed);
+        const auto o = kept.find(k);
+        if (o != kept.end() && o->second.first == s.ret && o->second.second == s.cost && !old_platforms.empty()) {
+          platforms.insert(old_platforms.begin(), old_platforms.end());
+          continue;
+        }
+        const auto r = rec.find(k);
+        const std::string p = r == rec.end() ? "" : trial_platform(dir, r->second);
+        if (p.empty()) ++unknown;
+        else platforms.insert(p);
+      }
+      std::string field = platforms.empty() ? "" : join_field(platforms);
+      if (unknown > 0)
+        field += (field.empty() ? "" : " | ") + std::string("unknown for ") + std::to_string(unknown) +
+                 " trial(s) (their folders are not in " + dir.string() + ")";
+      j["platform"] = field.empty() ? std::string("unknown") : field;
+    }
     j["created"] = utc_now();
     j["scores"] = nlohmann::ordered_json::array();
     for (const auto& s : cur)
@@ -469,20 +528,10 @@ int cmd_regress(const std::vector<std::string>& argv) {
     for (const TrialRecord& t : store.trials()) {
       if (t.status != "finished" || !want.count({t.algo, t.env, t.seed})) continue;
       commits.insert(t.commit);
-      const fs::path cfg = trial_folder(dir, t) / "config.json";
-      try {
-        if (fs::exists(cfg)) {
-          const nlohmann::json c = read_json(cfg);
-          if (c.is_object() && c.contains("platform") && c["platform"].is_string()) platforms.insert(c["platform"].get<std::string>());
-        }
-      } catch (const std::exception&) {
-      }
+      const std::string p = trial_platform(dir, t);
+      if (!p.empty()) platforms.insert(p);
     }
-    auto join = [](const std::set<std::string>& v) {
-      std::string o;
-      for (const auto& x : v) o += (o.empty() ? "" : " | ") + x;
-      return o.empty() ? std::string("unknown") : o;
-    };
+    const auto join = join_field;
     std::ifstream in(ref_path);
     nlohmann::ordered_json oj = nlohmann::ordered_json::parse(in);  // keeps the file's key order
     nlohmann::ordered_json rj;
