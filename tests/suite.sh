@@ -19,7 +19,7 @@ grep -q "core-hours" "$tmp/show" || say "suite show lacks the estimate"
 printf 'name = "t"\nalgos = ["sac-lag"]\nenvs = ["SafetyPointGoal1-v0"]\nseeds = 1\nsteps = 1000\n[set]\nlr = 0.0001000001\n' > "$tmp/digits.toml"
 "$F" suite show "$tmp/digits.toml" > "$tmp/digits" 2>&1 || say "suite show digits.toml"
 grep -q " lr=0.0001000001$" "$tmp/digits" || { say "suite show rounds a setting"; cat "$tmp/digits"; }
-grep -q "per algorithm)$" "$tmp/digits" || { say "suite show: the estimate line of a campaign without its own"; cat "$tmp/digits"; }
+grep -q "takes longer)$" "$tmp/digits" || { say "suite show: the estimate line of a campaign without its own"; cat "$tmp/digits"; }
 
 "$F" suite run smoke --out "$tmp/c" > "$tmp/run1" 2>&1 || { say "suite run smoke"; cat "$tmp/run1"; }
 grep -q "15 run, 0 failed" "$tmp/run1" || { say "smoke: not 15 trials run"; cat "$tmp/run1"; }

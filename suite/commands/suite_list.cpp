@@ -54,7 +54,8 @@ int suite_show(const std::string& name) {
     std::printf("%-14s %-12s %-32s %5llu %10s  %s\n", t.id.c_str(), t.algo.c_str(), t.env.c_str(),
                 (unsigned long long)t.seed, hms(s).c_str(), sets.c_str());
   }
-  std::printf("estimate: %.2f core-hours (from this machine's measured throughput per algorithm%s%s)\n", core_s / 3600,
+  std::printf("estimate: %.2f core-hours (one trial per core at the throughputs per algorithm built into the binary, "
+              "measured on one machine: a loaded or slower one takes longer%s%s)\n", core_s / 3600,
               c.estimate.empty() ? "" : "; the campaign says ", c.estimate.c_str());
   return 0;
 }
