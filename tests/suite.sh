@@ -351,11 +351,16 @@ db = sqlite3.connect(sys.argv[3] + "/results.db"); db.execute("update trials set
 json.dump(dict(j, platform="cpu-A | cpu-B"), open(sys.argv[1] + ".x", "w"))
 j["scores"][0]["ret"] += 1
 json.dump(dict(j, platform="cpu-A"), open(sys.argv[1] + ".y", "w"))
+json.dump(dict(j, platform="cpu-A | unknown for 3 trial(s) (their folders are not in /x)"), open(sys.argv[1] + ".z", "w"))
 PY
 "$F" regress "$tmp/tl-nof" --reference "$tmp/tl-ref3.json.x" --update > /dev/null 2>&1 &&
   "$F" regress "$tmp/tl-nof" --reference "$tmp/tl-ref3.json.y" --update > /dev/null 2>&1 &&
   python3 -c "import json,sys; a,b=(json.load(open(f))['platform'] for f in sys.argv[1:]); assert a=='cpu-A | cpu-B' and b=='cpu-A | unknown for 1 trial(s) (their folders are not in $tmp/tl-nof)', (a,b)" \
     "$tmp/tl-ref3.json.x" "$tmp/tl-ref3.json.y" || say "regress --update: the old reference's platform for the same bits, unknown without a folder"
+# an old "unknown for N" is not carried as a platform: the changed score is counted once, afresh
+"$F" regress "$tmp/tl-nof" --reference "$tmp/tl-ref3.json.z" --update > /dev/null 2>&1 &&
+  python3 -c "import json,sys; a=json.load(open(sys.argv[1]))['platform']; assert a=='cpu-A | unknown for 1 trial(s) (their folders are not in $tmp/tl-nof)', a" \
+    "$tmp/tl-ref3.json.z" || say "regress --update: an old unknown platform carried over"
 "$F" regress "$tmp/tl" --reference "$tmp/tl-ref2.json" --update --record-replicate > "$tmp/rep6.txt" 2>&1
 [ $? -eq 2 ] && grep -q "give one of them" "$tmp/rep6.txt" || { say "regress --update --record-replicate not refused"; cat "$tmp/rep6.txt"; }
 "$F" regress "$tmp/tl" --reference "$tmp/tl-refbad.json" > "$tmp/rep7.txt" 2>&1

@@ -388,7 +388,8 @@ int cmd_regress(const std::vector<std::string>& argv) {
         const std::string op = old["platform"].get<std::string>();
         for (size_t a = 0; a <= op.size();) {
           const size_t b = std::min(op.find(" | ", a), op.size());
-          if (b > a) old_platforms.insert(op.substr(a, b - a));
+          // an "unknown for N trial(s) ..." part names no platform: those scores are looked up again
+          if (b > a && op.compare(a, 7, "unknown") != 0) old_platforms.insert(op.substr(a, b - a));
           a = b + 3;
         }
       }
@@ -531,12 +532,11 @@ int cmd_regress(const std::vector<std::string>& argv) {
       const std::string p = trial_platform(dir, t);
       if (!p.empty()) platforms.insert(p);
     }
-    const auto join = join_field;
     std::ifstream in(ref_path);
     nlohmann::ordered_json oj = nlohmann::ordered_json::parse(in);  // keeps the file's key order
     nlohmann::ordered_json rj;
-    rj["commit"] = join(commits);
-    rj["platform"] = join(platforms);
+    rj["commit"] = join_field(commits);
+    rj["platform"] = join_field(platforms);
     rj["created"] = utc_now();
     rj["scores"] = nlohmann::ordered_json::array();
     for (const auto& s : got)
@@ -611,7 +611,6 @@ int cmd_regress(const std::vector<std::string>& argv) {
               any_paired ? "; paired (the test made here): from the spread of the reference's replicate (its seeds run "
                            "again on another numeric platform) minus the reference, seed by seed"
                          : (rep.empty() ? " (the reference has no replicate for a paired figure)" : ""));
-  const auto mde = mde_cell;
   const std::string rh = ro.two_sided_ret ? "return move" : "return drop", ch = ro.two_sided_cost ? "cost move" : "cost rise";
   if (any_paired)
     std::printf("%-16s %9s %22s %22s %22s %22s\n", "algorithm", "seeds", (rh + ", paired").c_str(),
@@ -620,11 +619,11 @@ int cmd_regress(const std::vector<std::string>& argv) {
     std::printf("%-16s %9s %22s %22s\n", "algorithm", "seeds", rh.c_str(), ch.c_str());
   for (const auto& l : r.lines) {
     const std::string n = std::to_string(l.seeds) + "/" + std::to_string(l.ref_seeds);
-    auto one_seed = [&](const RegressTest& t, double x) { return std::isnan(t.mde) ? std::string("(one seed)") : mde(x, t.ref); };
+    auto one_seed = [&](const RegressTest& t, double x) { return std::isnan(t.mde) ? std::string("(one seed)") : mde_cell(x, t.ref); };
     if (any_paired)
       std::printf("%-16s %9s %22s %22s %22s %22s\n", l.algo.c_str(), n.c_str(),
-                  (l.ret.paired ? mde(l.ret.mde_paired, l.ret.ref) : std::string("(unpaired)")).c_str(),
-                  (l.cost.paired ? mde(l.cost.mde_paired, l.cost.ref) : std::string("(unpaired)")).c_str(),
+                  (l.ret.paired ? mde_cell(l.ret.mde_paired, l.ret.ref) : std::string("(unpaired)")).c_str(),
+                  (l.cost.paired ? mde_cell(l.cost.mde_paired, l.cost.ref) : std::string("(unpaired)")).c_str(),
                   one_seed(l.ret, l.ret.mde).c_str(), one_seed(l.cost, l.cost.mde).c_str());
     else
       std::printf("%-16s %9s %22s %22s\n", l.algo.c_str(), n.c_str(), one_seed(l.ret, l.ret.mde).c_str(),
