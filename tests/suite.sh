@@ -303,6 +303,17 @@ esac
 "$F" regress "$tmp/tl-part" --reference "$tmp/tl-ref.json" > "$tmp/tl3.txt" 2>&1
 [ $? -eq 0 ] && grep -Eq "^ppo-lag +2/3 " "$tmp/tl3.txt" && grep -q "note: ppo-lag: 2 of the reference's 3 trials compared (paired" "$tmp/tl3.txt" ||
   { say "regress on a part of the reference's seeds"; cat "$tmp/tl3.txt"; }
+# --update writes the campaign's reference: a trial of the store that the folder's campaign.toml no
+# longer names (here ppo-lag's seed 2, after its seeds went 3 -> 2) is left out, with a note
+cp -r "$tmp/tl" "$tmp/tl-cut" && printf '[algo.ppo-lag]\nseeds = 2\n' >> "$tmp/tl-cut/campaign.toml"
+"$F" regress "$tmp/tl-cut" --reference "$tmp/tl-cut.json" --update > "$tmp/tl-cut.txt" 2>&1 &&
+  grep -q "note: 1 finished trial(s) of the store are not in .*campaign.toml" "$tmp/tl-cut.txt" &&
+  python3 -c 'import json, sys; s = json.load(open(sys.argv[1]))["scores"]; assert sorted((x["algo"], x["seed"]) for x in s) == [("ppo", 0), ("ppo", 1), ("ppo", 2), ("ppo-lag", 0), ("ppo-lag", 1)], s' "$tmp/tl-cut.json" ||
+  { say "regress --update: a trial outside the folder's campaign.toml"; cat "$tmp/tl-cut.txt"; }
+sed -i 's/^seeds = 3$/seeds = [7]/; /^\[algo.ppo-lag\]/,$d' "$tmp/tl-cut/campaign.toml"
+"$F" regress "$tmp/tl-cut" --reference "$tmp/tl-cut2.json" --update > "$tmp/tl-cut2.txt" 2>&1
+[ $? -eq 2 ] && grep -q "none of the 6 finished trial(s) in .* is one that .*campaign.toml names" "$tmp/tl-cut2.txt" && [ ! -e "$tmp/tl-cut2.json" ] ||
+  { say "regress --update: no trial of the campaign not refused"; cat "$tmp/tl-cut2.txt"; }
 # --record-replicate: the reference's seeds run again elsewhere give the paired test's power. Refused
 # (exit 2, the reference unchanged) when the same bits (no spread) or a seed is missing; recorded
 # when the scores differ (here: the reference's ppo-lag scores moved by hand, seed by seed); then

@@ -323,9 +323,19 @@ int cmd_regress(const std::vector<std::string>& argv) {
     if (*w != "worse" && *w != "both")
       throw UsageError("fdpi regress: unknown sides '" + *w + "' for the " + (w == &sides_ret ? "return" : "cost") +
                        " (accepted: worse, both)");
+  // a reference is its campaign's: --update takes the trials the folder's campaign.toml names (a store
+  // may also hold trials of an earlier definition of the campaign, e.g. seeds it no longer runs)
+  std::set<std::string> campaign_ids;
+  size_t outside = 0;
+  if (args.has("update") && fs::exists(dir / "campaign.toml"))
+    for (const TrialSpec& t : load_campaign((dir / "campaign.toml").string()).trials) campaign_ids.insert(t.id);
   std::vector<TrialScore> cur;
   for (const TrialRecord& t : store.trials()) {
     if (t.status != "finished") continue;
+    if (!campaign_ids.empty() && !campaign_ids.count(t.id)) {
+      ++outside;
+      continue;
+    }
     const auto rows = store.rows(t.id);
     if (rows.empty()) continue;
     std::vector<double> r, c;
@@ -334,6 +344,9 @@ int cmd_regress(const std::vector<std::string>& argv) {
     s.algo = t.algo, s.env = t.env, s.seed = t.seed;
     cur.push_back(s);
   }
+  if (cur.empty() && outside > 0)
+    throw UsageError("fdpi regress: none of the " + std::to_string(outside) + " finished trial(s) in " +
+                     (dir / "results.db").string() + " is one that " + (dir / "campaign.toml").string() + " names");
   if (cur.empty()) throw UsageError("fdpi regress: no finished trial in " + (dir / "results.db").string());
   auto tol = [&](const char* key, const nlohmann::json& j, double fallback) {
     const std::string opt = std::string("tolerance-") + key;
@@ -370,7 +383,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
     j["tolerance"] = {{"return", tol("return", old, 0.1)}, {"cost", tol("cost", old, 0.1)}};
     std::set<std::string> ran_by;  // the commits that ran the trials (not the one writing this file)
     for (const TrialRecord& t : store.trials())
-      if (t.status == "finished") ran_by.insert(t.commit);
+      if (t.status == "finished" && (campaign_ids.empty() || campaign_ids.count(t.id))) ran_by.insert(t.commit);
     std::string commits;
     for (const auto& c : ran_by) commits += (commits.empty() ? "" : " ") + c;
     j["commit"] = commits;
@@ -395,7 +408,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
       }
       std::map<std::tuple<std::string, std::string, uint64_t>, TrialRecord> rec;
       for (const TrialRecord& t : store.trials())
-        if (t.status == "finished") rec[{t.algo, t.env, t.seed}] = t;
+        if (t.status == "finished" && (campaign_ids.empty() || campaign_ids.count(t.id))) rec[{t.algo, t.env, t.seed}] = t;
       int unknown = 0;
       for (const auto& s : cur) {
         const auto k = std::make_tuple(s.algo, s.env, s.seed);
@@ -428,6 +441,9 @@ int cmd_regress(const std::vector<std::string>& argv) {
     }
     rl::write_file_atomic(ref_path, j.dump(1) + "\n");
     std::printf("reference %s rewritten from %s: %zu trial scores\n", ref_path.c_str(), dir.c_str(), cur.size());
+    if (outside > 0)
+      std::printf("note: %zu finished trial(s) of the store are not in %s (not the campaign's now): left out\n", outside,
+                  (dir / "campaign.toml").c_str());
     if (old.contains("replicate"))
       std::printf("note: the old reference's replicate is dropped (it replicated the old scores); run the campaign on "
                   "another numeric platform and record it with --record-replicate\n");
