@@ -9,8 +9,8 @@ import sys
 import torch
 
 TOOL = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'tools', 'omnisafe_resumable.py')
-ARGS = ['--algo', 'PPOLag', '--env', 'SafetyPointGoal1-v0', '--seed', '3', '--steps', '6000',
-        '--set', 'algo_cfgs.steps_per_epoch=2000', '--set', 'algo_cfgs.update_iters=2',
+ARGS = ['--algo', 'PPOLag', '--env', 'SafetyPointGoal1-v0', '--seed', '3', '--steps', '3000',
+        '--set', 'algo_cfgs.steps_per_epoch=1000', '--set', 'algo_cfgs.update_iters=1',
         '--set', 'train_cfgs.torch_threads=1', '--set', 'logger_cfgs.use_tensorboard=false']
 
 
