@@ -310,6 +310,11 @@ cp -r "$tmp/tl" "$tmp/tl-cut" && printf '[algo.ppo-lag]\nseeds = 2\n' >> "$tmp/t
   grep -q "note: 1 finished trial(s) of the store are not in .*campaign.toml" "$tmp/tl-cut.txt" &&
   python3 -c 'import json, sys; s = json.load(open(sys.argv[1]))["scores"]; assert sorted((x["algo"], x["seed"]) for x in s) == [("ppo", 0), ("ppo", 1), ("ppo", 2), ("ppo-lag", 0), ("ppo-lag", 1)], s' "$tmp/tl-cut.json" ||
   { say "regress --update: a trial outside the folder's campaign.toml"; cat "$tmp/tl-cut.txt"; }
+# and a check compares only the campaign's trials: ppo-lag 2 of the reference's 3, paired
+"$F" regress "$tmp/tl-cut" --reference "$tmp/tl-ref.json" > "$tmp/tl-cut1.txt" 2>&1
+[ $? -eq 0 ] && grep -Eq "^ppo-lag +2/3 " "$tmp/tl-cut1.txt" &&
+  grep -q "note: 1 finished trial(s) of the store are not in .*campaign.toml (not the campaign's now): not compared" "$tmp/tl-cut1.txt" ||
+  { say "regress: a trial outside the folder's campaign.toml compared"; cat "$tmp/tl-cut1.txt"; }
 sed -i 's/^seeds = 3$/seeds = [7]/; /^\[algo.ppo-lag\]/,$d' "$tmp/tl-cut/campaign.toml"
 "$F" regress "$tmp/tl-cut" --reference "$tmp/tl-cut2.json" --update > "$tmp/tl-cut2.txt" 2>&1
 [ $? -eq 2 ] && grep -q "none of the 6 finished trial(s) in .* is one that .*campaign.toml names" "$tmp/tl-cut2.txt" && [ ! -e "$tmp/tl-cut2.json" ] ||

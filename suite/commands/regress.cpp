@@ -323,11 +323,12 @@ int cmd_regress(const std::vector<std::string>& argv) {
     if (*w != "worse" && *w != "both")
       throw UsageError("fdpi regress: unknown sides '" + *w + "' for the " + (w == &sides_ret ? "return" : "cost") +
                        " (accepted: worse, both)");
-  // a reference is its campaign's: --update takes the trials the folder's campaign.toml names (a store
-  // may also hold trials of an earlier definition of the campaign, e.g. seeds it no longer runs)
+  // a campaign folder's scores are its campaign's: the trials its campaign.toml names (a store may also
+  // hold trials of an earlier definition of the campaign, e.g. seeds it no longer runs); so for --update
+  // and for a check
   std::set<std::string> campaign_ids;
   size_t outside = 0;
-  if (args.has("update") && fs::exists(dir / "campaign.toml"))
+  if (fs::exists(dir / "campaign.toml"))
     for (const TrialSpec& t : load_campaign((dir / "campaign.toml").string()).trials) campaign_ids.insert(t.id);
   std::vector<TrialScore> cur;
   for (const TrialRecord& t : store.trials()) {
@@ -654,6 +655,9 @@ int cmd_regress(const std::vector<std::string>& argv) {
       std::printf("note: %s: %d of the reference's %d trials compared%s; its power is that of those trials\n",
                   l.algo.c_str(), l.seeds, l.ref_seeds,
                   l.ret.paired ? " (paired: the reference side is its values on those seeds)" : "");
+  if (outside > 0)
+    std::printf("note: %zu finished trial(s) of the store are not in %s (not the campaign's now): not compared\n",
+                outside, (dir / "campaign.toml").c_str());
   std::printf("\n");
   for (const auto& w : r.warnings) std::printf("warning: %s\n", w.c_str());
   if (!r.missing.empty()) {  // a reference cell left out is a check not made, never a pass
