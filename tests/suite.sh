@@ -319,6 +319,11 @@ sed -i 's/^seeds = 3$/seeds = [7]/; /^\[algo.ppo-lag\]/,$d' "$tmp/tl-cut/campaig
 "$F" regress "$tmp/tl-cut" --reference "$tmp/tl-cut2.json" --update > "$tmp/tl-cut2.txt" 2>&1
 [ $? -eq 2 ] && grep -q "none of the 6 finished trial(s) in .* is one that .*campaign.toml names" "$tmp/tl-cut2.txt" && [ ! -e "$tmp/tl-cut2.json" ] ||
   { say "regress --update: no trial of the campaign not refused"; cat "$tmp/tl-cut2.txt"; }
+# a folder's campaign.toml that does not parse is bad input (exit 2), not a regression (exit 1)
+echo 'algos = [' > "$tmp/tl-cut/campaign.toml"
+"$F" regress "$tmp/tl-cut" --reference "$tmp/tl-ref.json" > "$tmp/tl-cut3.txt" 2>&1
+[ $? -eq 2 ] && grep -q "campaign.toml.*malformed TOML" "$tmp/tl-cut3.txt" ||
+  { say "regress: a malformed campaign.toml not refused with exit 2"; cat "$tmp/tl-cut3.txt"; }
 # --record-replicate: the reference's seeds run again elsewhere give the paired test's power. Refused
 # (exit 2, the reference unchanged) when the same bits (no spread) or a seed is missing; recorded
 # when the scores differ (here: the reference's ppo-lag scores moved by hand, seed by seed); then

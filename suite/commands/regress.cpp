@@ -328,12 +328,22 @@ int cmd_regress(const std::vector<std::string>& argv) {
   // and for a check
   std::set<std::string> campaign_ids;
   size_t outside = 0;
-  if (fs::exists(dir / "campaign.toml"))
-    for (const TrialSpec& t : load_campaign((dir / "campaign.toml").string()).trials) campaign_ids.insert(t.id);
+  std::string folder_campaign = "(imported)", folder_normaliser = "ppo";  // --update records them
+  if (fs::exists(dir / "campaign.toml")) {
+    try {
+      const Campaign c = load_campaign((dir / "campaign.toml").string());
+      for (const TrialSpec& t : c.trials) campaign_ids.insert(t.id);
+      folder_campaign = c.name;
+      if (!c.normaliser.empty()) folder_normaliser = c.normaliser;
+    } catch (const CampaignError& e) {
+      throw UsageError("fdpi regress: " + std::string(e.what()) + " (the folder's campaign.toml names the trials compared)");
+    }
+  }
+  auto in_campaign = [&](const TrialRecord& t) { return campaign_ids.empty() || campaign_ids.count(t.id) > 0; };
   std::vector<TrialScore> cur;
   for (const TrialRecord& t : store.trials()) {
     if (t.status != "finished") continue;
-    if (!campaign_ids.empty() && !campaign_ids.count(t.id)) {
+    if (!in_campaign(t)) {
       ++outside;
       continue;
     }
@@ -369,22 +379,15 @@ int cmd_regress(const std::vector<std::string>& argv) {
   if (args.has("update")) {
     nlohmann::json old = fs::exists(ref_path) ? read_json(ref_path) : nlohmann::json::object();
     if (!old.is_object()) old = nlohmann::json::object();
-    std::string campaign = "(imported)";
-    std::string normaliser = "ppo";
-    if (fs::exists(dir / "campaign.toml")) {
-      const Campaign c = load_campaign((dir / "campaign.toml").string());
-      campaign = c.name;
-      if (!c.normaliser.empty()) normaliser = c.normaliser;
-    }
     nlohmann::ordered_json j;
-    j["campaign"] = campaign;
-    j["normaliser"] = normaliser;
+    j["campaign"] = folder_campaign;
+    j["normaliser"] = folder_normaliser;
     j["statistic"] = statistic;
     j["sides"] = {{"return", sides_ret}, {"cost", sides_cost}};
     j["tolerance"] = {{"return", tol("return", old, 0.1)}, {"cost", tol("cost", old, 0.1)}};
     std::set<std::string> ran_by;  // the commits that ran the trials (not the one writing this file)
     for (const TrialRecord& t : store.trials())
-      if (t.status == "finished" && (campaign_ids.empty() || campaign_ids.count(t.id))) ran_by.insert(t.commit);
+      if (t.status == "finished" && in_campaign(t)) ran_by.insert(t.commit);
     std::string commits;
     for (const auto& c : ran_by) commits += (commits.empty() ? "" : " ") + c;
     j["commit"] = commits;
@@ -409,7 +412,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
       }
       std::map<std::tuple<std::string, std::string, uint64_t>, TrialRecord> rec;
       for (const TrialRecord& t : store.trials())
-        if (t.status == "finished" && (campaign_ids.empty() || campaign_ids.count(t.id))) rec[{t.algo, t.env, t.seed}] = t;
+        if (t.status == "finished" && in_campaign(t)) rec[{t.algo, t.env, t.seed}] = t;
       int unknown = 0;
       for (const auto& s : cur) {
         const auto k = std::make_tuple(s.algo, s.env, s.seed);
@@ -436,7 +439,7 @@ int cmd_regress(const std::vector<std::string>& argv) {
     {  // the power of the gate this reference makes (the campaign compared with itself)
       const double tr0 = j["tolerance"]["return"].get<double>(), tc0 = j["tolerance"]["cost"].get<double>();
       RegressOptions ro;
-      ro.normaliser = normaliser, ro.tol_ret = tr0, ro.tol_cost = tc0, ro.two_sided_ret = sides_ret == "both";
+      ro.normaliser = folder_normaliser, ro.tol_ret = tr0, ro.tol_cost = tc0, ro.two_sided_ret = sides_ret == "both";
       ro.two_sided_cost = sides_cost == "both";
       j["minimum_detectable_effect"] = mde_json(regress(cur, cur, ro));
     }
