@@ -7,13 +7,14 @@
 #   campaign shows twice its cost), SAC-Lag's divided by 1.67, PPO-Lag's returns divided by 0.75
 #   (the campaign shows three quarters of its return);
 # - against the other seeds (unpaired, Welch) SAC-FDPI's doubled cost is flagged (the doubling is
-#   4x its MDE); the other two shifts are at or below their unpaired MDEs (SAC-Lag's cost x1.67:
-#   +0.20 against 0.21; PPO-Lag's return x0.75: -0.21 against 0.43), so their verdicts are printed,
-#   not required (docs/suite.md, "Teeth and false alarms");
-# - the reference's own seeds run on another numeric platform (data/results/ci-avx2: AVX2, the
-#   reference AVX-512; the campaign CI makes on a machine of the other kind, and the reference's
-#   replicate) pass unchanged, paired by seed with bits that differ for the off-policy learners,
-#   and all three shifts are flagged there (paired, a real test: not the same bits on both sides).
+#   4x its MDE); the other two are near their unpaired MDEs, so their verdicts are printed, not
+#   required (SAC-Lag's cost x1.67 on the 10 seeds against 24: +0.20, p 0.0057, not flagged at
+#   Holm's 0.005; PPO-Lag's return x0.75 is flagged; docs/suite.md, "Teeth and false alarms");
+# - the reference's own seeds run on another numeric platform (data/results/ci-avx2, the
+#   reference's replicate: AVX2 where the reference ran on AVX-512, and for SAC-Lag, whose
+#   reference ran on AVX2, libxsmm's AVX kernels) pass unchanged, paired by seed with bits that
+#   differ for the off-policy learners, and all three shifts are flagged there (paired, a real
+#   test: not the same bits on both sides).
 set -uo pipefail
 F=$1
 SRC=$(cd "$(dirname "$0")/.." && pwd)
