@@ -157,9 +157,13 @@ def keep_rows(path, rows):
         csv.writer(f).writerows(lines[:1 + rows] if lines else [])
 
 
+# the algorithms whose resumed runs were seen to equal an uninterrupted one
+VERIFIED = ('PPOLag',)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    ap.add_argument('--algo', required=True, help="an OmniSafe on-policy algorithm, e.g. PPOLag, CPO")
+    ap.add_argument('--algo', required=True, help='|'.join(VERIFIED))
     ap.add_argument('--env', required=True)
     ap.add_argument('--seed', type=int, required=True)
     ap.add_argument('--steps', type=int, required=True, help='train_cfgs.total_steps')
@@ -177,6 +181,10 @@ def main():
     if a.algo not in on_policy:
         ap.error(f'--algo {a.algo!r} is not one of OmniSafe {omnisafe.__version__}\'s on-policy algorithms: '
                  f'{", ".join(on_policy)}')
+    if a.algo not in VERIFIED:
+        ap.error(f'--algo {a.algo}: a resume is known to continue the run exactly only for '
+                 f'{", ".join(VERIFIED)} (tests/oracle/test_omnisafe_resumable.py); CPO\'s resumed '
+                 'epochs differ from an uninterrupted run (measured), others are untried')
     if a.env not in support_envs():
         ap.error(f'--env {a.env!r} is not an env OmniSafe supports (e.g. SafetyPointGoal1-v0)')
     if a.steps < 1 or a.seed < 0 or a.stop_after < 0:

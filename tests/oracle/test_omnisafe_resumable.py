@@ -81,3 +81,12 @@ def test_damaged_checkpoint_stops_the_run_and_is_kept(tmp_path):
     assert r.returncode == 1 and 'cannot be read' in r.stderr, (r.returncode, r.stderr[-1000:])
     assert (out / 'checkpoint.pt').read_bytes() == b'not a checkpoint'
     assert not (out / 'progress.csv').exists()
+
+
+def test_unverified_algorithm_is_refused(tmp_path):
+    # CPO's resumed epochs differ from a straight run: the tool must say so, not run it
+    args = [a if a != 'PPOLag' else 'CPO' for a in ARGS]
+    r = subprocess.run([sys.executable, TOOL, *args, '--out', str(tmp_path / 'cpo')], capture_output=True, text=True)
+    assert r.returncode == 2, (r.returncode, r.stderr[-2000:])
+    assert '--algo CPO' in r.stderr and 'PPOLag' in r.stderr, r.stderr
+    assert not (tmp_path / 'cpo').exists()
