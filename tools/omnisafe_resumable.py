@@ -6,7 +6,8 @@ update, noise annealing, actor lr scheduler, the logger's row), then, after ever
 checkpoint of everything the next epoch reads: the actor-critic and its optimisers and scheduler,
 the Lagrange multiplier and its optimiser (where the algorithm has one), the env wrappers'
 normalisers, Safety-Gymnasium's layout generator, the torch / NumPy / Python random states and the
-logger's windows (the 100-episode EpRet/EpCost/EpLen that the multiplier reads). The env is reset at
+logger's windows (the 100-episode EpRet/EpCost/EpLen that the multiplier reads); a loaded CPO actor
+is given the flat-vector parameter layout its own update leaves (the low bits depend on it). The env is reset at
 every epoch's start in OmniSafe, so no episode spans a checkpoint: a resumed run gives the same rows
 as one that never stopped (the self-test in tests/oracle/test_omnisafe_resumable.py).
 
@@ -115,6 +116,11 @@ def load_dicts(what, have, saved):
         v.load_state_dict(saved[k])
 
 
+def sets_actor_from_flat_vector(algo):
+    from omnisafe.algorithms.on_policy.base.natural_pg import NaturalPG
+    return isinstance(algo, NaturalPG)
+
+
 def load_state(algo, st):
     algo._actor_critic.load_state_dict(st['actor_critic'])
     load_dicts('optimisers', optimisers(algo), st['optimisers'])
@@ -124,6 +130,13 @@ def load_state(algo, st):
     if lag is not None:
         with torch.no_grad():
             lag.lagrangian_multiplier.copy_(st['lagrangian_multiplier'])
+    if sets_actor_from_flat_vector(algo):
+        # TRPO, CPO and the rest of NaturalPG's family set the actor's parameters as views into one
+        # flat vector (omnisafe.utils.tools.set_param_values_to_model); the product kernels round
+        # differently on those than on separately allocated tensors, so the loaded actor is given
+        # the same layout (without it a resumed CPO's next rollout differs from the first action on)
+        from omnisafe.utils.tools import get_flat_params_from, set_param_values_to_model
+        set_param_values_to_model(algo._actor_critic.actor, get_flat_params_from(algo._actor_critic.actor))
     load_dicts('normalisers', normalisers(algo), st['normalisers'])
     layout_generator(algo).set_state(st['layout_generator'])
     torch.set_rng_state(st['rng']['torch'])
@@ -158,7 +171,7 @@ def keep_rows(path, rows):
 
 
 # the algorithms whose resumed runs were seen to equal an uninterrupted one
-VERIFIED = ('PPOLag',)
+VERIFIED = ('PPOLag', 'CPO')
 
 
 def main():
@@ -183,8 +196,7 @@ def main():
                  f'{", ".join(on_policy)}')
     if a.algo not in VERIFIED:
         ap.error(f'--algo {a.algo}: a resume is known to continue the run exactly only for '
-                 f'{", ".join(VERIFIED)} (tests/oracle/test_omnisafe_resumable.py); CPO\'s resumed '
-                 'epochs differ from an uninterrupted run (measured), others are untried')
+                 f'{", ".join(VERIFIED)} (tests/oracle/test_omnisafe_resumable.py); the others are untried')
     if a.env not in support_envs():
         ap.error(f'--env {a.env!r} is not an env OmniSafe supports (e.g. SafetyPointGoal1-v0)')
     if a.steps < 1 or a.seed < 0 or a.stop_after < 0:

@@ -1,11 +1,12 @@
-"""tools/omnisafe_resumable.py: OmniSafe's PPO-Lag for 3 epochs in one process, and again stopped
-after epochs 1 and 2 and resumed from its checkpoints: the same rows (every column but the
+"""tools/omnisafe_resumable.py: OmniSafe's PPO-Lag and CPO for 3 epochs in one process, and again
+stopped after epochs 1 and 2 and resumed from its checkpoints: the same rows (every column but the
 timings) and the same parameter bits."""
 import csv
 import os
 import subprocess
 import sys
 
+import pytest
 import torch
 
 TOOL = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'tools', 'omnisafe_resumable.py')
@@ -14,8 +15,12 @@ ARGS = ['--algo', 'PPOLag', '--env', 'SafetyPointGoal1-v0', '--seed', '3', '--st
         '--set', 'train_cfgs.torch_threads=1', '--set', 'logger_cfgs.use_tensorboard=false']
 
 
-def train(out, *extra):
-    r = subprocess.run([sys.executable, TOOL, *ARGS, '--out', str(out), *extra], capture_output=True, text=True)
+def with_algo(algo):
+    return [algo if a == 'PPOLag' else a for a in ARGS]
+
+
+def train(out, *extra, algo='PPOLag'):
+    r = subprocess.run([sys.executable, TOOL, *with_algo(algo), '--out', str(out), *extra], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     return r.stdout
 
@@ -26,12 +31,15 @@ def rows(out):
     return [{k: v for k, v in row.items() if not k.startswith('Time/')} for row in table]
 
 
-def test_resumed_run_equals_uninterrupted(tmp_path):
+# CPO sets its actor's parameters as views into one flat vector: without the tool giving the loaded
+# actor that layout, the resumed rollout differs from its first action (seen)
+@pytest.mark.parametrize('algo', ['PPOLag', 'CPO'])
+def test_resumed_run_equals_uninterrupted(tmp_path, algo):
     straight, resumed = tmp_path / 'straight', tmp_path / 'resumed'
-    train(straight)
-    assert 'stopped after epoch 1' in train(resumed, '--stop-after', '1')
-    assert 'stopped after epoch 2' in train(resumed, '--stop-after', '1')
-    train(resumed)
+    train(straight, algo=algo)
+    assert 'stopped after epoch 1' in train(resumed, '--stop-after', '1', algo=algo)
+    assert 'stopped after epoch 2' in train(resumed, '--stop-after', '1', algo=algo)
+    train(resumed, algo=algo)
     a, b = rows(straight), rows(resumed)
     assert len(a) == len(b) == 3
     assert len(a[0]) > 20, sorted(a[0])
@@ -84,9 +92,9 @@ def test_damaged_checkpoint_stops_the_run_and_is_kept(tmp_path):
 
 
 def test_unverified_algorithm_is_refused(tmp_path):
-    # CPO's resumed epochs differ from a straight run: the tool must say so, not run it
-    args = [a if a != 'PPOLag' else 'CPO' for a in ARGS]
-    r = subprocess.run([sys.executable, TOOL, *args, '--out', str(tmp_path / 'cpo')], capture_output=True, text=True)
+    # an algorithm whose resume was not compared with a straight run: the tool says so, runs nothing
+    r = subprocess.run([sys.executable, TOOL, *with_algo('PCPO'), '--out', str(tmp_path / 'pcpo')],
+                       capture_output=True, text=True)
     assert r.returncode == 2, (r.returncode, r.stderr[-2000:])
-    assert '--algo CPO' in r.stderr and 'PPOLag' in r.stderr, r.stderr
-    assert not (tmp_path / 'cpo').exists()
+    assert '--algo PCPO' in r.stderr and 'PPOLag, CPO' in r.stderr, r.stderr
+    assert not (tmp_path / 'pcpo').exists()
