@@ -13,7 +13,11 @@ import os
 import sys
 from importlib.metadata import version
 
-import numpy as np
+import numpy_dispatch
+
+numpy_dispatch.hold()  # before NumPy's import: the same bits on AVX2 and AVX-512 machines
+
+import numpy as np  # noqa: E402
 
 RECORD = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'data', 'safety_gymnasium_episodes.json')
 STATS = ['return', 'cost', 'visits', 'goals']
@@ -33,6 +37,7 @@ def play(env_id, policy, episodes, seed=SEED):
     """per-episode return, cost (violating steps), hazard entries and goals reached: episode k is
     reset with seed + k; the random policy's actions come from one generator seeded with seed"""
     import safety_gymnasium
+    numpy_dispatch.check()
     env = safety_gymnasium.make(env_id)
     rng = np.random.default_rng(seed)
     out = {k: [] for k in STATS}
