@@ -1,13 +1,13 @@
 """OmniSafe's runs beside ours: last-10 % scores seed by seed and the learning curves, from the
-progress.csv files of both (OmniSafe's logger row per epoch, `tools/omnisafe_resumable.py`; ours
+progress.csv files of each (OmniSafe's logger row per epoch, `tools/omnisafe_resumable.py`; ours
 the same column names, `fdpi run`).
 
     build/oracle/venv/bin/python tools/omnisafe_compare.py --title "PPO-Lag, SafetyPointGoal1" \\
-        --theirs data/learning/omnisafe-ppolag-sg-pg1-1m-s{0,1,2} \\
-        --ours data/learning/ppo-lag-osdefaults-pg1-1m-s{0,1,2} --limit 25 --svg FIGURE.svg
+        --side "OmniSafe on Safety-Gymnasium" data/learning/omnisafe-ppolag-sg-pg1-1m-s{0,1,2} \\
+        --side "ours on our simulator" data/learning/ppo-lag-osdefaults-pg1-1m-s{0,1,2} --limit 25 --svg FIGURE.svg
 
-Prints a Markdown table: per seed (the folders in the order given, seed read from each run's
-settings) the mean of Metrics/EpRet and Metrics/EpCost over the last 10 % of the epochs and the
+Each --side is a name and its run folders (two or more sides). Prints a Markdown table: per seed
+(the folders in the order given, seed read from each run's settings) the mean of Metrics/EpRet and Metrics/EpCost over the last 10 % of the epochs and the
 multiplier at the end where one is logged, then the mean and sample sd over seeds. --svg writes
 return and cost against TotalEnvSteps, one thin line a seed and the mean over seeds thick.
 """
@@ -122,15 +122,15 @@ def figure(title, sides, path, limit=None):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--title', required=True)
-    ap.add_argument('--theirs', nargs='+', required=True, metavar='DIR', help="OmniSafe's run folders")
-    ap.add_argument('--ours', nargs='+', required=True, metavar='DIR', help='our run folders')
-    ap.add_argument('--theirs-name', default='OmniSafe on Safety-Gymnasium')
-    ap.add_argument('--ours-name', default='ours on our simulator')
+    ap.add_argument('--side', nargs='+', action='append', required=True, metavar=('NAME', 'DIR'),
+                    help='a name and its run folders')
     ap.add_argument('--svg', help='write the curves here')
     ap.add_argument('--limit', type=float, help='draw this cost limit on the cost curves')
     a = ap.parse_args()
+    if len(a.side) < 2 or any(len(side) < 2 for side in a.side):
+        ap.error('give two or more --side NAME DIR [DIR ...], each with at least one run folder')
     try:
-        sides = [(a.theirs_name, [read_run(d) for d in a.theirs]), (a.ours_name, [read_run(d) for d in a.ours])]
+        sides = [(side[0], [read_run(d) for d in side[1:]]) for side in a.side]
     except BadRun as e:
         print(f'error: {e}', file=sys.stderr)
         return 2

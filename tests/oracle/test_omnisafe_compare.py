@@ -32,7 +32,8 @@ def test_scores_by_hand(tmp_path):
     t1 = run_folder(tmp_path / 't1', 1, [100] * 18 + [4, 6], [0] * 18 + [40, 40], [0.1] * 20)
     o0 = run_folder(tmp_path / 'o0', 0, [7] * 18 + [1, 3], [5] * 18 + [0, 2], settings='config.json')
     svg = tmp_path / 'f.svg'
-    r = compare('--theirs', t0, t1, '--ours', o0, '--limit', '25', '--svg', str(svg))
+    r = compare('--side', 'OmniSafe on Safety-Gymnasium', t0, t1, '--side', 'ours on our simulator', o0,
+                '--limit', '25', '--svg', str(svg))
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert '| 0 | 10.00 / 25.0 / 0.50 | 2.00 / 1.0 |' in lines, r.stdout
@@ -57,6 +58,9 @@ def test_bad_folders_are_refused(tmp_path):
              (nan, 'not finite'), (text, 'row 2'), (str(empty), 'no rows')]
     for folder, message in cases:
         svg = tmp_path / 'never.svg'
-        r = compare('--theirs', good, '--ours', folder, '--svg', str(svg))
+        r = compare('--side', 'A', good, '--side', 'B', folder, '--svg', str(svg))
         assert r.returncode == 2 and message in r.stderr, (folder, r.returncode, r.stderr)
         assert r.stdout == '' and not svg.exists(), folder
+    for args in (['--side', 'A', good], ['--side', 'A', good, '--side', 'B']):
+        r = compare(*args)
+        assert r.returncode == 2 and 'two or more --side' in r.stderr, (args, r.stderr)
