@@ -1,0 +1,83 @@
+"""A policy OmniSafe saved, played on Safety-Gymnasium and on our simulator: does the same policy
+score the same on both?
+
+    PYTHONPATH=build/python build/oracle/venv/bin/python tools/omnisafe_crossplay.py \\
+        --run 'data/learning/omnisafe-ppolag-sg-pg1-1m-s0/omnisafe/PPOLag-{SafetyPointGoal1-v0}/seed-000-...' \\
+        --model epoch-50.pt --episodes 20 [--stochastic]
+
+--run is an OmniSafe log folder (config.json, torch_save/MODEL). The policy is loaded by
+OmniSafe's own Evaluator (its observation normaliser included) once for the env it was trained
+on and once for the other: SafetyPointGoal1-v0 (MuJoCo) and Fdpi-SafetyPointGoal1-v0 (ours,
+`fdpi_envs`, registered by tools/omnisafe_on_fdpi.py). Prints the mean episode return and cost
+with their standard errors on each. --stochastic samples the actions (as in training) instead
+of taking the mean. Torch and NumPy are seeded with --seed before each env (Safety-Gymnasium
+draws its layouts' seed from NumPy's global generator), so a run repeats.
+"""
+import argparse
+import contextlib
+import io
+import json
+import os
+import shutil
+import sys
+import tempfile
+
+import numpy as np
+import torch
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+ENVS = ('SafetyPointGoal1-v0', 'Fdpi-SafetyPointGoal1-v0')
+
+
+def play(run, model, env_id, episodes, stochastic, seed):
+    import omnisafe
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = os.path.join(tmp, 'run')
+        shutil.copytree(run, copy)
+        cfg_path = os.path.join(copy, 'config.json')
+        with open(cfg_path) as f:
+            cfg = json.load(f)
+        cfg['env_id'] = env_id  # the same policy and normaliser, on the other simulator
+        with open(cfg_path, 'w') as f:
+            json.dump(cfg, f)
+        torch.manual_seed(seed)
+        np.random.seed(seed)  # Safety-Gymnasium draws its env seed from NumPy's global generator
+        ev = omnisafe.Evaluator()
+        with contextlib.redirect_stdout(io.StringIO()):
+            ev.load_saved(save_dir=copy, model_name=model)
+            if stochastic:
+                predict = ev._actor.predict
+                ev._actor.predict = lambda obs, deterministic=True: predict(obs, deterministic=False)
+            returns, costs = ev.evaluate(num_episodes=episodes)
+    return np.array(returns), np.array(costs)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--run', required=True, help="an OmniSafe log folder (config.json, torch_save/)")
+    ap.add_argument('--model', default='epoch-50.pt')
+    ap.add_argument('--episodes', type=int, default=20)
+    ap.add_argument('--stochastic', action='store_true')
+    ap.add_argument('--seed', type=int, default=0)
+    a = ap.parse_args()
+    if a.episodes < 2:
+        ap.error('--episodes must be >= 2 (a standard error needs two)')
+    for need in ('config.json', os.path.join('torch_save', a.model)):
+        if not os.path.exists(os.path.join(a.run, need)):
+            ap.error(f'{a.run} has no {need}')
+    torch.set_num_threads(1)
+    import omnisafe_on_fdpi  # noqa: F401  registers the Fdpi-* envs with OmniSafe
+    with open(os.path.join(a.run, 'config.json')) as f:
+        trained_on = json.load(f).get('env_id')
+    mode = 'stochastic' if a.stochastic else 'deterministic'
+    print(f'{a.run}/{a.model} (trained on {trained_on}), {a.episodes} episodes, {mode} actions')
+    for env_id in ENVS:
+        r, c = play(a.run, a.model, env_id, a.episodes, a.stochastic, a.seed)
+        se = lambda x: x.std(ddof=1) / np.sqrt(len(x))
+        print(f'  on {env_id:26s} return {r.mean():6.2f} (se {se(r):.2f})  cost {c.mean():6.1f} (se {se(c):.1f})',
+              flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
