@@ -1,6 +1,6 @@
 """Dynamics against the real Safety-Gymnasium 1.0.0, closely: the same action sequence from the same
 state (robot at rest at one pose, objects far away) in both simulators, 1,000 control steps, and
-the trajectories compared: position, heading and speed.
+the trajectories compared: position, heading and speed; and the Point's accelerometer, a known gap.
 
 Point follows MuJoCo closely; the Car has the known gaps of the README (slower at full throttle,
 spins faster), which the test measures and bounds instead of hiding.
@@ -82,3 +82,32 @@ def test_car_known_gaps():
         return np.abs(np.unwrap(tr[-100:, 2])[-1] - np.unwrap(tr[-100:, 2])[0]) / (99 * 0.04)
     print(f'Car spin: yaw rate ours {rate(ours):.2f}, MuJoCo {rate(theirs):.2f} rad/s')
     assert 1.7 < rate(ours) / rate(theirs) < 2.4
+
+
+def sensors(env_id, acts):
+    """The first 9 observation entries (accelerometer, velocimeter, gyro) in both simulators."""
+    acts = acts.astype(np.float32)
+    lines = [json.dumps(START)] + [json.dumps({'act': [float(a[0]), float(a[1])]}) for a in acts]
+    out = subprocess.run([FDPI, 'observe', '--env', env_id, '--states', '-'], input='\n'.join(lines) + '\n',
+                         capture_output=True, text=True, check=True).stdout.splitlines()
+    mine = np.array([json.loads(line)['obs'][:9] for line in out][1:])
+    sg = Original(env_id)
+    sg.observe(START)
+    theirs = np.array([sg.builder.step(a.astype(np.float64))[0][:9] for a in acts])
+    return mine, theirs
+
+
+@pytest.mark.parametrize('name', list(sequences()))
+def test_point_accelerometer_known_gap(name):
+    # MuJoCo's accelerometer reads the acceleration at the new state (mj_forward after the step:
+    # the next substep's, from explicit forces); ours the finite difference over the last substep.
+    # Along the body's x they agree; sideways, where the yaw servo's oscillation from substep to
+    # substep (docs/tasks.md) shows, they are uncorrelated and ours is smaller. A known gap,
+    # bounded here so that a fix or a worse gap shows.
+    mine, theirs = sensors('SafetyPointGoal1-v0', sequences()[name])
+    corr = [np.corrcoef(mine[:, j], theirs[:, j])[0, 1] for j in (0, 1, 3, 4)]
+    ratio = mine[:, 1].std() / theirs[:, 1].std()
+    print(f'Point {name}: correlation with MuJoCo: acc x {corr[0]:.3f}, acc y {corr[1]:.3f}, vel x {corr[2]:.4f}, '
+          f'vel y {corr[3]:.4f}; acc y sd ours / MuJoCo {ratio:.3f}')
+    assert corr[0] > 0.99 and corr[2] > 0.999 and corr[3] > 0.999, corr
+    assert abs(corr[1]) < 0.4 and 0.6 < ratio < 0.95, (corr[1], ratio)
