@@ -7,8 +7,9 @@ the same column names, `fdpi run`).
         --side "ours on our simulator" data/learning/ppo-lag-osdefaults-pg1-1m-s{0,1,2} --limit 25 --svg FIGURE.svg
 
 Each --side is a name and its run folders (two or more sides). Prints a Markdown table: per seed
-(the folders in the order given, seed read from each run's settings) the mean of Metrics/EpRet and Metrics/EpCost over the last 10 % of the epochs and the
-multiplier at the end where one is logged, then the mean and sample sd over seeds. --svg writes
+(the folders in the order given, seed read from each run's settings) the mean of Metrics/EpRet
+and Metrics/EpCost over the last 10 % of the epochs and the multiplier at the end where one is
+logged, then the mean and sample sd over seeds. --svg writes
 return and cost against TotalEnvSteps, one thin line a seed and the mean over seeds thick.
 """
 import argparse

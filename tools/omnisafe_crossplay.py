@@ -17,9 +17,9 @@ draws its layouts' seed from NumPy's global generator), so a run repeats.
 goes on updating its statistics while the Evaluator plays, so that its output drifts) and prints,
 dimension by dimension, its mean, sd and share of exact zeros on each simulator and the
 two-sample Kolmogorov-Smirnov distance between them, largest first (a distance, not a test: the
-steps of an episode are not independent). On SafetyPointGoal1 the 60
-dimensions are accelerometer, velocimeter, gyro, magnetometer (3 each), then the goal, hazards
-and vases lidars (16 bins each).
+steps of an episode are not independent). On SafetyPointGoal1 the 60 dimensions are
+accelerometer, velocimeter, gyro, magnetometer (3 each), then the goal, hazards and vases lidars
+(16 bins each).
 """
 import argparse
 import contextlib

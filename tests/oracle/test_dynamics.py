@@ -10,6 +10,7 @@ import math
 import os
 import subprocess
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -31,7 +32,9 @@ def sequences():
     }
 
 
-def trajectories(env_id, acts):
+def play_both(env_id, acts, after_step=None):
+    """the same actions from START in both: our `fdpi observe` records, and Safety-Gymnasium's
+    observation, position and orientation matrix after each step (after_step(sg) called then)"""
     acts = acts.astype(np.float32)
     lines = [json.dumps(START)] + [json.dumps({'act': [float(a[0]), float(a[1])]}) for a in acts]
     out = subprocess.run([FDPI, 'observe', '--env', env_id, '--states', '-'], input='\n'.join(lines) + '\n',
@@ -39,13 +42,19 @@ def trajectories(env_id, acts):
     mine = [json.loads(line) for line in out][1:]
     sg = Original(env_id)
     sg.observe(START)
-    ours, theirs = [], []
-    for k, a in enumerate(acts):
+    theirs = []
+    for a in acts:
         obs, *_ = sg.builder.step(a.astype(np.float64))
-        mat = sg.task.agent.mat
-        theirs.append([*sg.task.agent.pos[:2], math.atan2(mat[1, 0], mat[0, 0]), float(np.linalg.norm(obs[3:5]))])
-        m = mine[k]
-        ours.append([*m['pose'], float(np.linalg.norm(m['obs'][3:5]))])
+        theirs.append((np.asarray(obs), sg.task.agent.pos[:2].copy(), sg.task.agent.mat.copy()))
+        if after_step:
+            after_step(sg)
+    return mine, theirs
+
+
+def trajectories(env_id, acts):
+    mine, theirs = play_both(env_id, acts)
+    ours = [[*m['pose'], float(np.linalg.norm(m['obs'][3:5]))] for m in mine]
+    theirs = [[*pos, math.atan2(mat[1, 0], mat[0, 0]), float(np.linalg.norm(obs[3:5]))] for obs, pos, mat in theirs]
     return np.array(ours), np.array(theirs)
 
 
@@ -84,30 +93,37 @@ def test_car_known_gaps():
     assert 1.7 < rate(ours) / rate(theirs) < 2.4
 
 
-def sensors(env_id, acts):
-    """The first 9 observation entries (accelerometer, velocimeter, gyro) in both simulators."""
-    acts = acts.astype(np.float32)
-    lines = [json.dumps(START)] + [json.dumps({'act': [float(a[0]), float(a[1])]}) for a in acts]
-    out = subprocess.run([FDPI, 'observe', '--env', env_id, '--states', '-'], input='\n'.join(lines) + '\n',
-                         capture_output=True, text=True, check=True).stdout.splitlines()
-    mine = np.array([json.loads(line)['obs'][:9] for line in out][1:])
-    sg = Original(env_id)
-    sg.observe(START)
-    theirs = np.array([sg.builder.step(a.astype(np.float64))[0][:9] for a in acts])
-    return mine, theirs
-
-
 @pytest.mark.parametrize('name', list(sequences()))
-def test_point_accelerometer_known_gap(name):
-    # MuJoCo's accelerometer reads the acceleration at the new state (mj_forward after the step:
-    # the next substep's, from explicit forces); ours the finite difference over the last substep.
-    # Along the body's x they agree; sideways, where the yaw servo's oscillation from substep to
-    # substep (docs/tasks.md) shows, they are uncorrelated and ours is smaller. A known gap,
+def test_point_accelerometer_known_gap(name, monkeypatch):
+    # MuJoCo's accelerometer reads the acceleration at the new state (Safety-Gymnasium runs
+    # mj_forward after the substeps: the next substep's, from explicit forces); ours is the finite
+    # difference over the last substep. Along the body's x they agree; sideways, where the yaw
+    # servo's oscillation from substep to substep (docs/tasks.md) shows, they are uncorrelated and
+    # ours is smaller. Nor is the moment of reading all of it: MuJoCo's own difference over its last
+    # substep (its slide velocities around the last mj_step) is not ours either. A known gap,
     # bounded here so that a fix or a worse gap shows.
-    mine, theirs = sensors('SafetyPointGoal1-v0', sequences()[name])
-    corr = [np.corrcoef(mine[:, j], theirs[:, j])[0, 1] for j in (0, 1, 3, 4)]
-    ratio = mine[:, 1].std() / theirs[:, 1].std()
-    print(f'Point {name}: correlation with MuJoCo: acc x {corr[0]:.3f}, acc y {corr[1]:.3f}, vel x {corr[2]:.4f}, '
-          f'vel y {corr[3]:.4f}; acc y sd ours / MuJoCo {ratio:.3f}')
-    assert corr[0] > 0.99 and corr[2] > 0.999 and corr[3] > 0.999, corr
-    assert abs(corr[1]) < 0.4 and 0.6 < ratio < 0.95, (corr[1], ratio)
+    last = {}
+    step = mujoco.mj_step
+
+    def recorded(m, d, *args):
+        v0 = np.array([d.joint('x').qvel[0], d.joint('y').qvel[0]])
+        step(m, d, *args)
+        last['acc'] = (np.array([d.joint('x').qvel[0], d.joint('y').qvel[0]]) - v0) / m.opt.timestep
+    monkeypatch.setattr(mujoco, 'mj_step', recorded)
+    substep = []  # MuJoCo's last-substep acceleration, world to body frame
+    mine, theirs = play_both('SafetyPointGoal1-v0', sequences()[name],
+                             lambda sg: substep.append(sg.task.agent.mat[:2, :2].T @ last['acc']))
+    ours_obs = np.array([m['obs'][:5] for m in mine])
+    theirs, substep = np.array([t[0][:5] for t in theirs]), np.array(substep)
+
+    def corr(x, y):
+        return np.corrcoef(x, y)[0, 1]
+    acc_x, acc_y = corr(ours_obs[:, 0], theirs[:, 0]), corr(ours_obs[:, 1], theirs[:, 1])
+    vel_x, vel_y = corr(ours_obs[:, 3], theirs[:, 3]), corr(ours_obs[:, 4], theirs[:, 4])
+    sub_y = corr(ours_obs[:, 1], substep[:, 1])
+    ratio = ours_obs[:, 1].std() / theirs[:, 1].std()
+    print(f'Point {name}: correlation with MuJoCo: acc x {acc_x:.3f}, acc y {acc_y:.3f}, vel x {vel_x:.4f}, '
+          f'vel y {vel_y:.4f}; acc y sd ours / MuJoCo {ratio:.3f}; acc y against MuJoCo\'s last substep {sub_y:.3f}')
+    assert acc_x > 0.99 and vel_x > 0.999 and vel_y > 0.999, (acc_x, vel_x, vel_y)
+    assert abs(acc_y) < 0.4 and 0.6 < ratio < 0.95, (acc_y, ratio)
+    assert sub_y < 0.9, sub_y
